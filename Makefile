@@ -1,0 +1,85 @@
+# ALF renderer. `make run` and `make test` install what is missing first.
+CC       ?= cc
+CFLAGS   ?= -std=c11 -O2 -g -march=x86-64-v3 -Wall -Wextra
+CPPFLAGS += -D_POSIX_C_SOURCE=200809L -Ialf -Iengine -I/usr/include/stb
+OMPFLAGS ?= -fopenmp
+LDLIBS_CORE = -lfftw3 -ljansson -lm
+SDL_CFLAGS = $(shell pkg-config --cflags sdl2 SDL2_ttf 2>/dev/null)
+SDL_LIBS   = $(shell pkg-config --libs sdl2 SDL2_ttf 2>/dev/null)
+PREFIX   ?= /usr/local
+
+# Debian 12 packages this project builds and runs with.
+PKGS = gcc make pkg-config libcglm-dev libstb-dev libfftw3-dev libjansson-dev \
+       libsdl2-dev libsdl2-ttf-dev fonts-dejavu-core gnuplot-nox xvfb xauth
+
+B = build
+ALF_SRC  = $(wildcard alf/*.c)
+ENG_SRC  = $(wildcard engine/*.c)
+TEST_SRC = $(wildcard tests/test_*.c)
+ALF_OBJ  = $(ALF_SRC:%.c=$(B)/obj/%.o)
+ENG_OBJ  = $(ENG_SRC:%.c=$(B)/obj/%.o)
+TESTS    = $(TEST_SRC:tests/%.c=$(B)/tests/%)
+PROGS    = $(B)/alf-probe $(B)/alf-render $(B)/alf-view $(B)/alf-bench
+PROGS   := $(filter $(patsubst demos/%.c,$(B)/%,$(wildcard demos/alf-*.c)),$(PROGS))
+
+.PHONY: all deps run demo test validate bench chart sanitize golden-update install clean
+all: $(B)/.deps $(B)/libalf.a $(B)/libeng.a $(PROGS) $(TESTS)
+
+deps: $(B)/.deps
+$(B)/.deps: Makefile
+	@missing=""; for p in $(PKGS); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'install ok installed' || missing="$$missing $$p"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+	  if [ "$$(id -u)" = 0 ]; then \
+	    echo "installing:$$missing"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq$$missing || exit 1; \
+	  else \
+	    echo "Missing Debian packages. Install them with:"; \
+	    echo "  sudo apt-get install -y$$missing"; exit 1; \
+	  fi; \
+	fi
+	@mkdir -p $(B) && touch $@
+
+$(B)/obj/%.o: %.c | $(B)/.deps
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(CFLAGS) $(OMPFLAGS) -MMD -MP -c $< -o $@
+
+$(B)/obj/demos/alf-view.o: CPPFLAGS += $(SDL_CFLAGS)
+
+$(B)/libalf.a: $(ALF_OBJ)
+	$(AR) rcs $@ $^
+$(B)/libeng.a: $(ENG_OBJ)
+	$(AR) rcs $@ $^
+
+$(B)/alf-probe: $(B)/obj/demos/alf-probe.o $(B)/libalf.a
+	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@
+$(B)/alf-render: $(B)/obj/demos/alf-render.o $(B)/libeng.a $(B)/libalf.a
+	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@
+$(B)/alf-bench: $(B)/obj/demos/alf-bench.o $(B)/libeng.a $(B)/libalf.a
+	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@
+$(B)/alf-view: $(B)/obj/demos/alf-view.o $(B)/libeng.a $(B)/libalf.a
+	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(SDL_LIBS) $(LDLIBS_CORE) -o $@
+
+$(B)/tests/%: $(B)/obj/tests/%.o $(B)/libeng.a $(B)/libalf.a
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@
+
+# Until the renderer renders a gallery, `make run` shows the validation report.
+run: all
+	@$(MAKE) --no-print-directory validate
+
+validate: all
+	@$(B)/tests/test_optics
+
+test: all
+	@sh tests/run.sh $(TESTS)
+
+sanitize:
+	$(MAKE) B=build/san CFLAGS="-std=c11 -O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer -Wall -Wextra" \
+	        LDFLAGS=-fsanitize=address,undefined test
+
+clean:
+	rm -rf $(B)
+
+-include $(shell find $(B)/obj -name '*.d' 2>/dev/null)

@@ -1,0 +1,280 @@
+/* alf.h - Augmented Light Field optics: transformers, gather, sampling planner,
+ * spectrum and Fourier-optics reference. No SDL, no engine.
+ *
+ * Manual
+ * ------
+ * Units: SI metres and radians everywhere in this API (the programs take mm
+ * and nm on their command lines and convert). Paraxial angles theta = dx/dz.
+ *
+ * An occluder is a thin plane with a pose (origin, in-plane axes u and v,
+ * light travelling along n = u x v) and a separable transmittance
+ * t(x, y) = tx(x) ty(y). Each factor is an alf_transformer: the Wigner
+ * distribution T(x, theta) of Eq. 3 in ../shared/design/physics.md, either in
+ * closed form (slits, pinholes, gratings, lens) or tabulated from samples of
+ * t(x) (alf_transformer_create_sampled). A transformer is built for one
+ * wavelength.
+ *
+ * An alf_gather binds an occluder, a source, a wavelength, a method and the
+ * receivers' bounding box. At creation the sampling planner chooses samples
+ * per axis (and table sizes for ALF_METHOD_TABLE) from that box; the choice
+ * and its reasons are readable with alf_gather_plan(). Evaluation is then
+ * read-only and thread-safe: call alf_gather_irradiance() from any number of
+ * threads on the same gather.
+ *
+ * Irradiance is relative to the illumination's irradiance at the occluder:
+ * 1 everywhere for a plane wave and no occluder; (zs/(zs+Z))^2 for a point
+ * source zs before the occluder.
+ *
+ * Ownership: *_create returns an object the caller owns and frees with the
+ * matching *_destroy (NULL is accepted). Pointers passed in descs are borrowed
+ * for the duration of the call only; objects copy what they keep.
+ *
+ * Errors: functions that can fail return alf_result and, when err is not
+ * NULL, fill err->msg with a sentence naming the bad parameter and its value.
+ * There is no global error state.
+ */
+#ifndef ALF_H
+#define ALF_H
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---------------------------------------------------------------- results */
+
+typedef enum alf_result {
+    ALF_OK = 0,
+    ALF_ERR_PARAM,       /* a parameter out of range, NaN or infinite */
+    ALF_ERR_GEOMETRY,    /* e.g. a receiver behind the occluder */
+    ALF_ERR_ALLOC,       /* out of memory, or a table larger than allowed */
+    ALF_ERR_UNSUPPORTED  /* a combination this library does not model */
+} alf_result;
+
+typedef struct alf_error {
+    alf_result code;
+    char msg[256];
+} alf_error;
+
+const char *alf_result_str(alf_result r);
+
+/* ----------------------------------------------------------- transformers */
+
+typedef enum alf_tx_kind {
+    ALF_TX_OPEN = 0,      /* no occluder along this axis: T = lambda delta(theta) */
+    ALF_TX_SLITS,         /* count slits of width `width`, centres `separation` apart (count 1: a rect aperture) */
+    ALF_TX_PINHOLES,      /* two ideal pinholes at +-separation/2: point projectors */
+    ALF_TX_SIN_GRATING,   /* rect(x/width) (1/2 + modulation/2 cos(2 pi x/pitch)) */
+    ALF_TX_BIN_GRATING,   /* slits of width duty*pitch at pitch `pitch` filling a tile of width `width` */
+    ALF_TX_LENS,          /* thin lens of focal length `focal` behind a rect aperture of width `width` */
+    ALF_TX_SAMPLED        /* made by alf_transformer_create_sampled only */
+} alf_tx_kind;
+
+/* count 0 means 1; every other field is taken as given. */
+typedef struct alf_tx_desc {
+    alf_tx_kind kind;
+    double width;       /* m */
+    double separation;  /* m, SLITS (count > 1) and PINHOLES */
+    int count;          /* SLITS */
+    double pitch;       /* m, gratings */
+    double duty;        /* (0, 1], BIN_GRATING */
+    double modulation;  /* [0, 1], SIN_GRATING */
+    double focal;       /* m, LENS */
+    double center;      /* m, offset of the whole pattern along the axis */
+} alf_tx_desc;
+
+/* A sampled transmittance: t[i] (complex, interleaved re, im) is the value on
+ * the cell [x0 + i dx, x0 + (i + 1) dx). The transformer is the exact Wigner
+ * distribution of that step function, tabulated at the cell centres over a
+ * theta range [theta_lo, theta_hi] (what the receivers subtend, plus the
+ * source's spread) with a step that resolves the narrowest lobe,
+ * lambda / (2 n dx), `margin` times (0: 8). */
+typedef struct alf_sampled_desc {
+    const double *t;    /* 2 n doubles: re, im; borrowed */
+    int n;
+    double x0, dx;      /* m */
+    double theta_lo, theta_hi;
+    double margin;
+} alf_sampled_desc;
+
+/* What a sampled transformer chose, and why. */
+typedef struct alf_table_info {
+    int nx, ntheta;
+    double x0, dx;              /* first node and node spacing */
+    double theta_lo, theta_step;
+    char reason[256];
+} alf_table_info;
+
+typedef struct alf_interval { double lo, hi; } alf_interval;
+
+/* A point term delta(x - x) * amp * cos(2 pi freq theta): evaluated directly. */
+typedef struct alf_point_term { double x, amp, freq; } alf_point_term;
+
+typedef struct alf_transformer alf_transformer;
+
+alf_result alf_transformer_create(const alf_tx_desc *desc, double lambda,
+                                  alf_transformer **out, alf_error *err);
+alf_result alf_transformer_create_sampled(const alf_sampled_desc *desc, double lambda,
+                                          alf_transformer **out, alf_error *err);
+void alf_transformer_destroy(alf_transformer *t);
+
+/* Distributed part T(x, theta) (units of length); point terms excluded. */
+double alf_transformer_eval(const alf_transformer *t, double x, double theta);
+alf_tx_kind alf_transformer_kind(const alf_transformer *t);
+/* Disjoint sorted intervals outside which the distributed part is zero. */
+int alf_transformer_support(const alf_transformer *t, const alf_interval **iv);
+int alf_transformer_points(const alf_transformer *t, const alf_point_term **pt);
+/* Fills info for ALF_TX_SAMPLED; returns ALF_ERR_PARAM for other kinds. */
+alf_result alf_transformer_table_info(const alf_transformer *t, alf_table_info *info);
+/* Upper bound of the local frequency (cycles per metre) along x of
+ * T(x, theta(x)) where |theta| <= theta_max and dtheta/dx = slope. */
+double alf_transformer_local_freq(const alf_transformer *t, double theta_max, double slope);
+/* Span of the whole pattern (m): distance between the outermost edges. */
+double alf_transformer_span(const alf_transformer *t);
+
+/* ---------------------------------------------------------------- sources */
+
+typedef enum alf_source_kind { ALF_SOURCE_PLANE = 0, ALF_SOURCE_POINT } alf_source_kind;
+
+typedef struct alf_source {
+    alf_source_kind kind;
+    double dir[3];   /* PLANE: propagation direction (world), need not be unit */
+    double pos[3];   /* POINT: position (world) */
+} alf_source;
+
+/* ---------------------------------------------------------------- gather */
+
+typedef enum alf_method {
+    ALF_METHOD_BRUTE = 0,   /* the paper's 2D loop over all occluder samples */
+    ALF_METHOD_SEPARABLE,   /* Ix(X, Z) Iy(Y, Z), each an O(M) sum */
+    ALF_METHOD_TABLE        /* Ix, Iy tabulated over the receivers' X, Y and Z */
+} alf_method;
+
+const char *alf_method_name(alf_method m);
+/* Parses "brute", "separable", "table"; returns -1 if unknown. */
+int alf_method_parse(const char *s);
+
+typedef struct alf_occluder {
+    double origin[3];
+    double u[3], v[3];      /* in-plane axes, orthonormal; n = u x v */
+    alf_tx_desc x, y;       /* the separable factors */
+} alf_occluder;
+
+/* Axis-aligned box in the occluder frame (X, Y, Z), Z > 0 downstream. */
+typedef struct alf_box { double lo[3], hi[3]; } alf_box;
+
+typedef struct alf_gather_desc {
+    alf_occluder occ;
+    alf_source src;
+    double lambda;          /* m */
+    alf_method method;
+    int samples;            /* per axis, forced; 0: the planner's choice */
+    double tol;             /* target error relative to peak; 0: 1e-4 */
+    alf_box receivers;      /* where irradiance will be asked for */
+    const alf_transformer *tx, *ty;  /* optional, borrowed: use these instead of occ.x, occ.y */
+} alf_gather_desc;
+
+/* The planner's choice for one axis. */
+typedef struct alf_axis_plan {
+    int samples;            /* occluder samples used along this axis */
+    int nyquist;            /* minimum the criterion asks for */
+    double fmax;            /* estimated local frequency, cycles per metre */
+    int intervals;          /* support intervals sampled */
+    int points;             /* point terms evaluated directly */
+    int table_n, table_nz;  /* ALF_METHOD_TABLE: nodes along X (or Y) and along 1/Z */
+} alf_axis_plan;
+
+typedef struct alf_plan {
+    alf_axis_plan x, y;
+    int undersampled;       /* a forced sample count below the criterion */
+    double max_angle;       /* rad, largest receiver angle from the occluder's axis */
+    double paraxial_limit;  /* rad, angle beyond which the paraxial model errs more than tol */
+    int beyond_paraxial;    /* max_angle > paraxial_limit */
+    char reason[1024];      /* one line: what was chosen and why */
+} alf_plan;
+
+typedef struct alf_gather alf_gather;
+
+alf_result alf_gather_create(const alf_gather_desc *desc, alf_gather **out, alf_error *err);
+void alf_gather_destroy(alf_gather *g);
+const alf_plan *alf_gather_plan(const alf_gather *g);
+
+/* Irradiance at a point in the occluder frame; 0 for Z <= 0. Thread-safe. */
+double alf_gather_irradiance_local(const alf_gather *g, double X, double Y, double Z);
+/* The same at a world position. */
+double alf_gather_irradiance(const alf_gather *g, const double pos[3]);
+/* Checked: rejects NaN and Z <= 0 (receiver behind the occluder). */
+alf_result alf_gather_eval_local(const alf_gather *g, double X, double Y, double Z,
+                                 double *out, alf_error *err);
+/* World point -> occluder frame. */
+void alf_gather_to_local(const alf_gather *g, const double pos[3], double local[3]);
+/* Flatland factors: Ix(X, Z) and Iy(Y, Z), so that I = Ix Iy. */
+double alf_gather_axis(const alf_gather *g, int axis, double X, double Z);
+
+/* Samples per axis that the criterion of physics.md section 5 asks for. */
+int alf_plan_samples(const alf_transformer *t, double lambda, double fmax, double margin);
+/* The planner's model of the paraxial model's error against
+ * Rayleigh-Sommerfeld, relative to peak, for an occluder of span D whose
+ * narrowest opening is `feature` (0: none), at `angle` (rad) between the
+ * receiver and the occluder, of which `outside` lies outside the geometric
+ * beam (in the far zone both are the receiver's angle); and its inverse, the
+ * far-zone limit angle for a tolerance. */
+double alf_paraxial_error_model(double span, double feature, double lambda, double angle, double outside);
+double alf_paraxial_limit(double span, double feature, double lambda, double tol);
+/* Narrowest opening of a transformer's pattern (m), 0 if none. */
+double alf_transformer_feature(const alf_transformer *t);
+
+/* --------------------------------------------------------------- spectrum */
+
+#define ALF_MAX_WAVELENGTHS 64
+
+/* Wavelengths and their weights into linear sRGB; I = 1 at every wavelength
+ * resolves to (1, 1, 1) (white balanced to the equal-energy source). */
+typedef struct alf_spectrum {
+    int n;
+    double lambda[ALF_MAX_WAVELENGTHS];        /* m */
+    double weight[ALF_MAX_WAVELENGTHS][3];     /* linear sRGB per unit irradiance */
+} alf_spectrum;
+
+/* n == 1: one wavelength lo_nm (hi_nm ignored), grey weights.
+ * n > 1: n wavelengths at the centres of equal bins over [lo_nm, hi_nm]. */
+alf_result alf_spectrum_make(alf_spectrum *s, int n, double lo_nm, double hi_nm, alf_error *err);
+void alf_spectrum_resolve(const alf_spectrum *s, const double *irradiance, double rgb[3]);
+/* CIE 1931 2-degree colour matching functions, Wyman-Sloan-Shirley fit. */
+void alf_cie_xyz(double lambda_nm, double xyz[3]);
+void alf_xyz_to_linear_srgb(const double xyz[3], double rgb[3]);
+void alf_linear_srgb_to_xyz(const double rgb[3], double xyz[3]);
+/* sRGB transfer curve, linear [0, 1] -> encoded [0, 1]. */
+double alf_srgb_encode(double linear);
+/* CIE 1976 L*a*b* colour difference of two linear sRGB colours (D65 white). */
+double alf_delta_e76(const double rgb_a[3], const double rgb_b[3]);
+
+/* -------------------------------------------------- Fourier-optics reference
+ * Written independently of the ALF path, to validate it. */
+
+/* Fresnel integrals C(x) = int_0^x cos(pi t^2/2) dt, S likewise; |error| <= 1e-9. */
+void alf_fresnel(double x, double *c, double *s);
+
+typedef struct alf_slit { double center, width; } alf_slit;   /* m */
+
+/* Paraxial irradiance along one axis behind a set of slits, by Fresnel
+ * integrals (physics.md section 6). zs <= 0 means a plane wave with angle
+ * theta0; otherwise a point source at (xs, -zs). */
+double alf_ref_slits_1d(const alf_slit *slits, int n, double lambda, double Z,
+                        double xs, double zs, double theta0, double X);
+
+/* Rayleigh-Sommerfeld by direct quadrature over rectangular openings
+ * (centre cx, cy; sizes wx, wy), lit by a plane wave at normal incidence
+ * (zs <= 0) or a point source at (xs, ys, -zs) with unit irradiance at the
+ * occluder. Returns |U|^2 at (X, Y, Z). `per_rad` quadrature nodes per radian
+ * of phase change (0: 4); the nodes are Gauss-Legendre within sub-cells. */
+typedef struct alf_rect2 { double cx, cy, wx, wy; } alf_rect2;
+double alf_ref_rs(const alf_rect2 *rects, int n, double lambda,
+                  double xs, double ys, double zs,
+                  double X, double Y, double Z, double per_rad);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,61 @@
+/* core.c - result codes and parameter checks shared by the library. */
+#include "internal.h"
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+const char *alf_result_str(alf_result r)
+{
+    switch (r) {
+    case ALF_OK: return "ok";
+    case ALF_ERR_PARAM: return "invalid parameter";
+    case ALF_ERR_GEOMETRY: return "invalid geometry";
+    case ALF_ERR_ALLOC: return "out of memory or table too large";
+    case ALF_ERR_UNSUPPORTED: return "unsupported";
+    }
+    return "unknown result";
+}
+
+alf_result alf__fail(alf_error *err, alf_result code, const char *fmt, ...)
+{
+    if (err) {
+        va_list ap;
+        err->code = code;
+        va_start(ap, fmt);
+        vsnprintf(err->msg, sizeof err->msg, fmt, ap);
+        va_end(ap);
+    }
+    return code;
+}
+
+alf_result alf__finite(alf_error *err, const char *what, double v)
+{
+    if (!isfinite(v)) return alf__fail(err, ALF_ERR_PARAM, "%s = %g is not a finite number", what, v);
+    return ALF_OK;
+}
+
+alf_result alf__positive(alf_error *err, const char *what, double v)
+{
+    if (!isfinite(v) || v <= 0.0)
+        return alf__fail(err, ALF_ERR_PARAM, "%s = %g must be a finite number > 0", what, v);
+    return ALF_OK;
+}
+
+const char *alf_method_name(alf_method m)
+{
+    switch (m) {
+    case ALF_METHOD_BRUTE: return "brute";
+    case ALF_METHOD_SEPARABLE: return "separable";
+    case ALF_METHOD_TABLE: return "table";
+    }
+    return "?";
+}
+
+int alf_method_parse(const char *s)
+{
+    if (!s) return -1;
+    if (!strcmp(s, "brute")) return ALF_METHOD_BRUTE;
+    if (!strcmp(s, "separable")) return ALF_METHOD_SEPARABLE;
+    if (!strcmp(s, "table")) return ALF_METHOD_TABLE;
+    return -1;
+}

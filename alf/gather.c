@@ -1,0 +1,501 @@
+/* gather.c - the ALF gather (physics.md section 4) three ways, and the
+ * sampling planner (section 5) that sizes it from the receivers.
+ *
+ * Per axis the flatland irradiance is
+ *   Ix(X, Z) = 1/(lambda Z) [ sum_i T(x_i, th(x_i)) dx_i + sum_k w_k(th(x_k)) + open ]
+ * with th(x) = (X - x)/Z - theta1(x): midpoint samples over the distributed
+ * part's support, point terms evaluated directly, and for an open axis the
+ * delta lambda delta(th) integrated exactly (lambda Z_eff). */
+#include "internal.h"
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* A table larger than this (nodes per axis) is not built: the planner falls
+ * back to the separable gather and says so. */
+#define TABLE_MAX_NODES (4L * 1024 * 1024)
+#define MIN_SAMPLES_PER_INTERVAL 4
+
+typedef struct axis {
+    alf_transformer *own;
+    const alf_transformer *t;
+    int open;
+    int n;
+    double *x, *w;
+    int npt;
+    const alf_point_term *pt;
+    int psrc;              /* point source along this axis */
+    double xs, zs, th0;
+    int tn, tnz;           /* table nodes along X and along u = 1/Z */
+    double tx0, tdx, tu0, tdu;
+    double *tab;
+} axis;
+
+struct alf_gather {
+    double lambda;
+    alf_method method;
+    double o[3], u[3], v[3], n[3];
+    axis ax[2];
+    alf_plan plan;
+};
+
+static double dot3(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+static inline double theta1(const axis *a, double x) { return a->psrc ? (x - a->xs) / a->zs : a->th0; }
+
+/* One entry of the axis sum, unnormalised: entry i of n distributed
+ * samples, then npt point terms, then the open-space delta. */
+static inline double axis_entry(const axis *a, double lambda, int i, double X, double uz)
+{
+    if (i < a->n) {
+        double x = a->x[i];
+        return alf_transformer_eval(a->t, x, (X - x) * uz - theta1(a, x)) * a->w[i];
+    }
+    i -= a->n;
+    if (i < a->npt) {
+        const alf_point_term *p = &a->pt[i];
+        return p->freq == 0.0 ? p->amp : p->amp * cos(2.0 * M_PI * p->freq * ((X - p->x) * uz - theta1(a, p->x)));
+    }
+    return lambda / (uz + (a->psrc ? 1.0 / a->zs : 0.0));
+}
+
+static inline int axis_entries(const axis *a) { return a->n + a->npt + (a->open ? 1 : 0); }
+
+/* sum of the entries, times 1/(lambda Z): Ix(X, Z). */
+static double axis_direct(const axis *a, double lambda, double X, double Z)
+{
+    double uz = 1.0 / Z, s = 0.0;
+    int m = axis_entries(a);
+    for (int i = 0; i < m; i++) s += axis_entry(a, lambda, i, X, uz);
+    return s * uz / lambda;
+}
+
+static double axis_table(const axis *a, double lambda, double X, double Z)
+{
+    double fx = (X - a->tx0) / a->tdx;
+    int i = (int)floor(fx);
+    if (i < 1 || i + 2 >= a->tn) return axis_direct(a, lambda, X, Z);
+    double wx[4], wz[4] = {0.0, 1.0, 0.0, 0.0};
+    alf__cr_weights(fx - i, wx);
+    int k = 1;
+    if (a->tnz > 1) {
+        double fz = (1.0 / Z - a->tu0) / a->tdu;
+        k = (int)floor(fz);
+        if (k < 1 || k + 2 >= a->tnz) return axis_direct(a, lambda, X, Z);
+        alf__cr_weights(fz - k, wz);
+    }
+    double s = 0.0;
+    for (int r = 0; r < 4; r++) {
+        if (wz[r] == 0.0) continue;
+        const double *row = a->tab + (size_t)(a->tnz > 1 ? k - 1 + r : 0) * (size_t)a->tn + (size_t)(i - 1);
+        s += wz[r] * (wx[0] * row[0] + wx[1] * row[1] + wx[2] * row[2] + wx[3] * row[3]);
+    }
+    return s;
+}
+
+double alf_gather_axis(const alf_gather *g, int axis_index, double X, double Z)
+{
+    const axis *a = &g->ax[axis_index ? 1 : 0];
+    if (!(Z > 0.0)) return 0.0;
+    return a->tab ? axis_table(a, g->lambda, X, Z) : axis_direct(a, g->lambda, X, Z);
+}
+
+/* The paper's loop: every (x_i, y_j) sample of the 2D occluder, T evaluated
+ * as the product of its factors at that sample, O(Mx My) per receiver. */
+static double brute(const alf_gather *g, double X, double Y, double Z)
+{
+    const axis *ax = &g->ax[0], *ay = &g->ax[1];
+    double uz = 1.0 / Z, s = 0.0, l = g->lambda;
+    int mx = axis_entries(ax), my = axis_entries(ay);
+    for (int i = 0; i < mx; i++)
+        for (int j = 0; j < my; j++) s += axis_entry(ax, l, i, X, uz) * axis_entry(ay, l, j, Y, uz);
+    return s * (uz / l) * (uz / l);
+}
+
+double alf_gather_irradiance_local(const alf_gather *g, double X, double Y, double Z)
+{
+    if (!(Z > 0.0)) return 0.0;
+    if (g->method == ALF_METHOD_BRUTE) return brute(g, X, Y, Z);
+    return alf_gather_axis(g, 0, X, Z) * alf_gather_axis(g, 1, Y, Z);
+}
+
+void alf_gather_to_local(const alf_gather *g, const double pos[3], double local[3])
+{
+    double d[3] = {pos[0] - g->o[0], pos[1] - g->o[1], pos[2] - g->o[2]};
+    local[0] = dot3(d, g->u);
+    local[1] = dot3(d, g->v);
+    local[2] = dot3(d, g->n);
+}
+
+double alf_gather_irradiance(const alf_gather *g, const double pos[3])
+{
+    double p[3];
+    alf_gather_to_local(g, pos, p);
+    return alf_gather_irradiance_local(g, p[0], p[1], p[2]);
+}
+
+alf_result alf_gather_eval_local(const alf_gather *g, double X, double Y, double Z, double *out, alf_error *err)
+{
+    alf_result r;
+    if ((r = alf__finite(err, "receiver X", X)) || (r = alf__finite(err, "receiver Y", Y)) ||
+        (r = alf__finite(err, "receiver Z", Z)))
+        return r;
+    if (Z <= 0.0)
+        return alf__fail(err, ALF_ERR_GEOMETRY, "receiver Z = %g m is not behind the occluder (Z must be > 0)", Z);
+    *out = alf_gather_irradiance_local(g, X, Y, Z);
+    return ALF_OK;
+}
+
+const alf_plan *alf_gather_plan(const alf_gather *g) { return &g->plan; }
+
+void alf_gather_destroy(alf_gather *g)
+{
+    if (!g) return;
+    for (int k = 0; k < 2; k++) {
+        alf_transformer_destroy(g->ax[k].own);
+        free(g->ax[k].x);
+        free(g->ax[k].w);
+        free(g->ax[k].tab);
+    }
+    free(g);
+}
+
+/* ----------------------------------------------------------------- planner */
+
+int alf_plan_samples(const alf_transformer *t, double lambda, double fmax, double margin)
+{
+    (void)lambda;
+    const alf_interval *iv;
+    int niv = alf_transformer_support(t, &iv), total = 0;
+    for (int k = 0; k < niv; k++) {
+        int m = (int)ceil(margin * 2.0 * (iv[k].hi - iv[k].lo) * fmax);
+        total += m > MIN_SAMPLES_PER_INTERVAL ? m : MIN_SAMPLES_PER_INTERVAL;
+    }
+    return total;
+}
+
+/* Paraxial error model, fitted to nothing: against Rayleigh-Sommerfeld the
+ * paraxial amplitude 1/Z stands for Z/r^2, so irradiance is off by
+ * 1 - cos^4 ~ 2 angle^2 of itself; and the dropped phase k Z rho^4 / 8
+ * differs between two points of the occluder by up to pi D angle^3 / lambda,
+ * shifting fringes, of which about half shows in irradiance. Both scale with
+ * the pattern's local irradiance, which outside the geometric beam falls
+ * under the envelope (lambda / (pi a angle))^2 of its narrowest opening a. */
+double alf_paraxial_error_model(double span, double feature, double lambda, double angle, double outside)
+{
+    double a = fabs(angle), o = fabs(outside);
+    double env = 1.0;
+    if (feature > 0.0 && o > 0.0) {
+        double q = lambda / (M_PI * feature * o);
+        env = q * q < 1.0 ? q * q : 1.0;
+    }
+    return (2.0 * a * a + 0.5 * M_PI * span / lambda * a * a * a) * env;
+}
+
+double alf_paraxial_limit(double span, double feature, double lambda, double tol)
+{
+    double lo = 0.0, hi = 1.0;
+    if (alf_paraxial_error_model(span, feature, lambda, hi, hi) <= tol) return hi;
+    for (int it = 0; it < 100; it++) {
+        double mid = 0.5 * (lo + hi);
+        if (alf_paraxial_error_model(span, feature, lambda, mid, mid) <= tol) lo = mid; else hi = mid;
+    }
+    return lo;
+}
+
+/* Largest |theta2 - theta1| over the receivers and the occluder: the
+ * argument is linear in x, X and 1/Z, so its extremes are at the corners. */
+static double theta_extreme(const axis *a, double xlo, double xhi, double Xlo, double Xhi, double Zlo, double Zhi)
+{
+    double m = 0.0, xv[2] = {xlo, xhi}, Xv[2] = {Xlo, Xhi}, Zv[2] = {Zlo, Zhi};
+    for (int i = 0; i < 2; i++)
+        for (int j = 0; j < 2; j++)
+            for (int k = 0; k < 2; k++) {
+                double th = fabs((Xv[j] - xv[i]) / Zv[k] - theta1(a, xv[i]));
+                if (th > m) m = th;
+            }
+    return m;
+}
+
+static alf_result plan_axis(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gather_desc *d, int k,
+                            double tol, alf_error *err)
+{
+    double Xlo = d->receivers.lo[k], Xhi = d->receivers.hi[k];
+    double Zlo = d->receivers.lo[2], Zhi = d->receivers.hi[2];
+    const alf_interval *iv;
+    int niv = alf_transformer_support(a->t, &iv);
+    a->npt = alf_transformer_points(a->t, &a->pt);
+    a->open = alf_transformer_kind(a->t) == ALF_TX_OPEN;
+    memset(p, 0, sizeof *p);
+    p->intervals = niv;
+    p->points = a->npt;
+    if (niv == 0) return ALF_OK;
+
+    double th = theta_extreme(a, iv[0].lo, iv[niv - 1].hi, Xlo, Xhi, Zlo, Zhi);
+    double slope = 1.0 / Zlo + (a->psrc ? 1.0 / a->zs : 0.0);
+    p->fmax = alf_transformer_local_freq(a->t, th, slope);
+    /* The midpoint rule's error falls as 1/M^2: a margin of 2 over Nyquist
+     * holds about 1e-5 of peak in the near zone, tighter tolerances scale it
+     * by sqrt. In the far zone the oscillation is slow and what is left is
+     * the rule's endpoint and kink terms, (h^2/24) [T'] ~ 1/(3 M^2) of peak
+     * per interval (measured 1.7e-3 at M = 25): a floor of 1/sqrt(tol). */
+    double margin = 2.0 * (tol < 1e-4 ? sqrt(1e-4 / tol) : 1.0);
+    int floor_m = (int)ceil(1.0 / sqrt(tol));
+    if (floor_m < MIN_SAMPLES_PER_INTERVAL) floor_m = MIN_SAMPLES_PER_INTERVAL;
+    double width = 0.0;
+    for (int i = 0; i < niv; i++) width += iv[i].hi - iv[i].lo;
+    int *m = malloc(sizeof *m * (size_t)niv);
+    if (!m) return alf__fail(err, ALF_ERR_ALLOC, "gather: out of memory");
+    int total = 0, nyq = 0, under = 0;
+    for (int i = 0; i < niv; i++) {
+        double w = iv[i].hi - iv[i].lo;
+        int q = (int)ceil(2.0 * w * p->fmax);
+        if (q < 1) q = 1;
+        nyq += q;
+        if (d->samples > 0) {
+            m[i] = (int)lround(d->samples * w / width);
+            if (m[i] < 1) m[i] = 1;
+        } else {
+            m[i] = (int)ceil(margin * 2.0 * w * p->fmax);
+            if (m[i] < floor_m) m[i] = floor_m;
+        }
+        if (m[i] < q) under = 1;
+        total += m[i];
+    }
+    if (total > 50000000) {
+        free(m);
+        return alf__fail(err, ALF_ERR_ALLOC, "gather: %d samples per axis requested (fmax %.3g /m); limit is 50000000",
+                         total, p->fmax);
+    }
+    a->x = malloc(sizeof *a->x * (size_t)total);
+    a->w = malloc(sizeof *a->w * (size_t)total);
+    if (!a->x || !a->w) {
+        free(m);
+        return alf__fail(err, ALF_ERR_ALLOC, "gather: out of memory for %d samples", total);
+    }
+    int c = 0;
+    for (int i = 0; i < niv; i++) {
+        double h = (iv[i].hi - iv[i].lo) / m[i];
+        for (int j = 0; j < m[i]; j++) {
+            a->x[c] = iv[i].lo + (j + 0.5) * h;
+            a->w[c] = h;
+            c++;
+        }
+    }
+    free(m);
+    a->n = total;
+    p->samples = total;
+    p->nyquist = nyq;
+    g->plan.undersampled |= under;
+    return ALF_OK;
+}
+
+/* Catmull-Rom on a sinusoid of period P sampled every h errs by about
+ * (2 pi h / P)^3 / 12 of its amplitude: nodes per period for a tolerance. */
+static double nodes_per_period(double tol)
+{
+    return 2.0 * M_PI / cbrt(12.0 * tol);
+}
+
+static alf_result build_table(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gather_desc *d, int k,
+                              double tol, char *why, size_t whylen)
+{
+    double l = g->lambda, Xlo = d->receivers.lo[k], Xhi = d->receivers.hi[k];
+    double Zlo = d->receivers.lo[2], Zhi = d->receivers.hi[2];
+    double span = alf_transformer_span(a->t);
+    if (a->n == 0 && a->npt == 0) {
+        snprintf(why, whylen, "open: exact, no table");
+        return ALF_OK;
+    }
+    double ppp = nodes_per_period(tol);
+    /* |Ix|'s band limit in X is span / (lambda Z); in u = 1/Z the phase
+     * difference of two occluder points varies at span max|X - x| / lambda. */
+    double fX = span / (l * Zlo);
+    double h = fX > 0.0 ? 1.0 / (fX * ppp) : (Xhi - Xlo) / 8.0;
+    if (!(h > 0.0)) h = 1e-6;
+    long tn = (long)ceil((Xhi - Xlo) / h) + 5;
+    long tnz = 1;
+    double du = 0.0, ulo = 1.0 / Zhi, uhi = 1.0 / Zlo;
+    if (Zhi > Zlo) {
+        const alf_interval *iv;
+        int niv = alf_transformer_support(a->t, &iv);
+        double xc = niv ? 0.5 * (iv[0].lo + iv[niv - 1].hi) : 0.0;
+        double reach = fmax(fabs(Xlo - xc), fabs(Xhi - xc)) + span;
+        double fu = span * reach / l + 1.0;
+        du = 1.0 / (fu * ppp);
+        tnz = (long)ceil((uhi - ulo) / du) + 5;
+    }
+    if ((double)tn * (double)tnz > (double)TABLE_MAX_NODES) {
+        snprintf(why, whylen, "table would need %ld x %ld nodes (> %ld): separable gather used", tn, tnz,
+                 TABLE_MAX_NODES);
+        return ALF_OK;
+    }
+    a->tab = malloc(sizeof *a->tab * (size_t)tn * (size_t)tnz);
+    if (!a->tab) return ALF_ERR_ALLOC;
+    a->tn = (int)tn;
+    a->tnz = (int)tnz;
+    a->tdx = h;
+    a->tx0 = Xlo - 2.0 * h;
+    a->tdu = du;
+    a->tu0 = tnz > 1 ? ulo - 2.0 * du : ulo;
+    long total = tn * tnz;
+    /* Each node is independent: the split over threads cannot change a value. */
+#pragma omp parallel for schedule(static)
+    for (long q = 0; q < total; q++) {
+        long iz = q / tn, ix = q % tn;
+        double Z = 1.0 / (a->tu0 + (double)iz * a->tdu);
+        a->tab[q] = axis_direct(a, l, a->tx0 + (double)ix * a->tdx, Z);
+    }
+    p->table_n = a->tn;
+    p->table_nz = a->tnz;
+    snprintf(why, whylen, "table %d x %d (%.0f nodes per fringe of span/(lambda Z))", a->tn, a->tnz, ppp);
+    return ALF_OK;
+}
+
+static alf_result check_vec(alf_error *err, const char *what, const double v[3])
+{
+    for (int i = 0; i < 3; i++)
+        if (!isfinite(v[i])) return alf__fail(err, ALF_ERR_PARAM, "%s[%d] = %g is not finite", what, i, v[i]);
+    return ALF_OK;
+}
+
+alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_error *err)
+{
+    alf_result r;
+    *out = NULL;
+    if ((r = alf__positive(err, "wavelength", d->lambda))) return r;
+    if (d->method < ALF_METHOD_BRUTE || d->method > ALF_METHOD_TABLE)
+        return alf__fail(err, ALF_ERR_PARAM, "gather method = %d is unknown", (int)d->method);
+    if (d->samples < 0) return alf__fail(err, ALF_ERR_PARAM, "samples = %d must be >= 0 (0: planner)", d->samples);
+    if (!isfinite(d->tol) || d->tol < 0.0 || d->tol >= 1.0)
+        return alf__fail(err, ALF_ERR_PARAM, "tolerance = %g must be in [0, 1)", d->tol);
+    if ((r = check_vec(err, "occluder origin", d->occ.origin)) || (r = check_vec(err, "occluder u", d->occ.u)) ||
+        (r = check_vec(err, "occluder v", d->occ.v)))
+        return r;
+    for (int k = 0; k < 3; k++) {
+        if (!isfinite(d->receivers.lo[k]) || !isfinite(d->receivers.hi[k]) || d->receivers.lo[k] > d->receivers.hi[k])
+            return alf__fail(err, ALF_ERR_PARAM, "receiver box axis %d = [%g, %g] is empty or not finite", k,
+                             d->receivers.lo[k], d->receivers.hi[k]);
+    }
+    if (d->receivers.lo[2] <= 0.0)
+        return alf__fail(err, ALF_ERR_GEOMETRY,
+                         "receiver box reaches Z = %g m: receivers must be behind the occluder (Z > 0)",
+                         d->receivers.lo[2]);
+
+    alf_gather *g = calloc(1, sizeof *g);
+    if (!g) return alf__fail(err, ALF_ERR_ALLOC, "gather: out of memory");
+    g->lambda = d->lambda;
+    g->method = d->method;
+    double tol = d->tol > 0.0 ? d->tol : 1e-4;
+
+    /* Orthonormal frame: u as given, v made orthogonal to it, n = u x v. */
+    double nu = sqrt(dot3(d->occ.u, d->occ.u));
+    if (!(nu > 0.0)) {
+        alf_gather_destroy(g);
+        return alf__fail(err, ALF_ERR_PARAM, "occluder u axis has zero length");
+    }
+    for (int i = 0; i < 3; i++) g->u[i] = d->occ.u[i] / nu, g->o[i] = d->occ.origin[i];
+    double pv = dot3(d->occ.v, g->u);
+    for (int i = 0; i < 3; i++) g->v[i] = d->occ.v[i] - pv * g->u[i];
+    double nv = sqrt(dot3(g->v, g->v));
+    if (!(nv > 1e-12 * sqrt(dot3(d->occ.v, d->occ.v)))) {
+        alf_gather_destroy(g);
+        return alf__fail(err, ALF_ERR_PARAM, "occluder v axis is zero or parallel to u");
+    }
+    for (int i = 0; i < 3; i++) g->v[i] /= nv;
+    g->n[0] = g->u[1] * g->v[2] - g->u[2] * g->v[1];
+    g->n[1] = g->u[2] * g->v[0] - g->u[0] * g->v[2];
+    g->n[2] = g->u[0] * g->v[1] - g->u[1] * g->v[0];
+
+    /* The source in the occluder frame. */
+    if (d->src.kind == ALF_SOURCE_PLANE) {
+        double dl[3] = {dot3(d->src.dir, g->u), dot3(d->src.dir, g->v), dot3(d->src.dir, g->n)};
+        if ((r = check_vec(err, "source direction", d->src.dir))) goto fail;
+        if (!(dl[2] > 0.0)) {
+            r = alf__fail(err, ALF_ERR_GEOMETRY,
+                          "plane wave direction (%g, %g, %g) does not travel through the occluder (n . dir = %g <= 0)",
+                          d->src.dir[0], d->src.dir[1], d->src.dir[2], dl[2]);
+            goto fail;
+        }
+        g->ax[0].th0 = dl[0] / dl[2];
+        g->ax[1].th0 = dl[1] / dl[2];
+    } else if (d->src.kind == ALF_SOURCE_POINT) {
+        double loc[3];
+        if ((r = check_vec(err, "source position", d->src.pos))) goto fail;
+        alf_gather_to_local(g, d->src.pos, loc);
+        if (!(loc[2] < 0.0)) {
+            r = alf__fail(err, ALF_ERR_GEOMETRY, "point source is not in front of the occluder (its Z = %g m must be < 0)",
+                          loc[2]);
+            goto fail;
+        }
+        for (int k = 0; k < 2; k++) {
+            g->ax[k].psrc = 1;
+            g->ax[k].xs = loc[k];
+            g->ax[k].zs = -loc[2];
+        }
+    } else {
+        r = alf__fail(err, ALF_ERR_PARAM, "source kind = %d is unknown", (int)d->src.kind);
+        goto fail;
+    }
+
+    for (int k = 0; k < 2; k++) {
+        const alf_transformer *given = k ? d->ty : d->tx;
+        if (given) {
+            g->ax[k].t = given;
+        } else {
+            alf_error e2;
+            r = alf_transformer_create(k ? &d->occ.y : &d->occ.x, d->lambda, &g->ax[k].own, &e2);
+            if (r) {
+                alf__fail(err, r, "occluder %s axis: %s", k ? "y" : "x", e2.msg);
+                goto fail;
+            }
+            g->ax[k].t = g->ax[k].own;
+        }
+        if ((r = plan_axis(g, &g->ax[k], k ? &g->plan.y : &g->plan.x, d, k, tol, err))) goto fail;
+    }
+
+    /* Paraxial range: the widest angle between a receiver and a point of the
+     * occluder, and how far receivers reach outside the geometric beam. */
+    double wide[2], outb[2];
+    for (int k = 0; k < 2; k++) {
+        const alf_interval *iv;
+        int niv = alf_transformer_support(g->ax[k].t, &iv);
+        double xlo = niv ? iv[0].lo : 0.0, xhi = niv ? iv[niv - 1].hi : 0.0;
+        double Zlo = d->receivers.lo[2];
+        wide[k] = fmax(fabs(d->receivers.hi[k] - xlo), fabs(d->receivers.lo[k] - xhi)) / Zlo;
+        /* the beam: the occluder's shadow along the incident direction */
+        double b0 = g->ax[k].psrc ? 0.0 : g->ax[k].th0;
+        outb[k] = fmax(0.0, fmax((d->receivers.hi[k] - xhi) / Zlo - b0, (xlo - d->receivers.lo[k]) / Zlo + b0));
+    }
+    double ang = sqrt(wide[0] * wide[0] + wide[1] * wide[1]);
+    double outside = sqrt(outb[0] * outb[0] + outb[1] * outb[1]);
+    double span = fmax(alf_transformer_span(g->ax[0].t), alf_transformer_span(g->ax[1].t));
+    double feat = fmin(alf_transformer_feature(g->ax[0].t), alf_transformer_feature(g->ax[1].t));
+    if (feat <= 0.0) feat = fmax(alf_transformer_feature(g->ax[0].t), alf_transformer_feature(g->ax[1].t));
+    double ptol = tol > 1e-3 ? tol : 1e-3;
+    g->plan.max_angle = atan(ang);
+    g->plan.paraxial_limit = alf_paraxial_limit(span, feat, d->lambda, ptol);
+    g->plan.beyond_paraxial = alf_paraxial_error_model(span, feat, d->lambda, ang, outside) > ptol;
+
+    char why[2][160] = {"", ""};
+    if (d->method == ALF_METHOD_TABLE)
+        for (int k = 0; k < 2; k++)
+            if ((r = build_table(g, &g->ax[k], k ? &g->plan.y : &g->plan.x, d, k, tol, why[k], sizeof why[k])))
+                goto fail;
+
+    snprintf(g->plan.reason, sizeof g->plan.reason,
+             "%s: x %d samples (Nyquist %d, fmax %.3g/m, %d intervals, %d point terms)%s%s; "
+             "y %d samples (Nyquist %d, fmax %.3g/m)%s%s; %s; max angle %.2f deg vs paraxial limit %.2f deg for %.0e%s",
+             alf_method_name(d->method), g->plan.x.samples, g->plan.x.nyquist, g->plan.x.fmax, g->plan.x.intervals,
+             g->plan.x.points, why[0][0] ? ", " : "", why[0], g->plan.y.samples, g->plan.y.nyquist, g->plan.y.fmax,
+             why[1][0] ? ", " : "", why[1],
+             d->samples ? (g->plan.undersampled ? "FORCED BELOW NYQUIST: expect aliasing" : "forced count")
+                        : "planner's count, Nyquist x margin",
+             g->plan.max_angle * 180.0 / M_PI, g->plan.paraxial_limit * 180.0 / M_PI, ptol,
+             g->plan.beyond_paraxial ? " (BEYOND PARAXIAL RANGE)" : "");
+    *out = g;
+    return ALF_OK;
+fail:
+    alf_gather_destroy(g);
+    return r;
+}

@@ -1,0 +1,47 @@
+/* check.h - the tests' few assertions. Each check prints the number it
+ * measured beside the bound it must meet, so a report is also a record.
+ * A program's last line is "-- NAME: P ok, F failed"; tests/run.sh sums them. */
+#ifndef CHECK_H
+#define CHECK_H
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+
+static int check_ok_count, check_fail_count;
+
+static inline void check_report(int ok, const char *name, const char *fmt, ...)
+{
+    va_list ap;
+    printf("%s %-52s ", ok ? "PASS" : "FAIL", name);
+    va_start(ap, fmt);
+    vprintf(fmt, ap);
+    va_end(ap);
+    printf("\n");
+    fflush(stdout);
+    if (ok) check_ok_count++; else check_fail_count++;
+}
+
+/* value <= bound (NaN fails). */
+static inline void check_le(const char *name, double value, double bound)
+{
+    check_report(value <= bound, name, "%.3e <= %.3e", value, bound);
+}
+
+/* |got - want| <= tol (NaN fails). */
+static inline void check_near(const char *name, double got, double want, double tol)
+{
+    check_report(fabs(got - want) <= tol, name, "got %.10g want %.10g (|d| %.2e <= %.2e)",
+                 got, want, fabs(got - want), tol);
+}
+
+static inline void check_true(const char *name, int cond, const char *what)
+{
+    check_report(cond != 0, name, "%s", what);
+}
+
+static inline int check_summary(const char *prog)
+{
+    printf("-- %s: %d ok, %d failed\n", prog, check_ok_count, check_fail_count);
+    return check_fail_count ? 1 : 0;
+}
+#endif

@@ -1,0 +1,296 @@
+/* test_spectrum.c - colour matching, sRGB and the wavelength set against
+ * independent values: the CIE 1931 2-degree table, the sRGB standard's
+ * published matrices, closed forms of CIE L*a*b*. */
+#include "alf.h"
+#include "check.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include <time.h>
+
+/* CIE 1931 2-degree colour matching functions at 10 nm, 380-780 nm, as
+ * tabulated in CIE 015:2018 Table T.4 (nm, xbar, ybar, zbar). */
+static const double cie1931_10nm[][4] = {
+    { 380.0, 0.001368, 0.000039, 0.006450 },
+    { 390.0, 0.004243, 0.000120, 0.020050 },
+    { 400.0, 0.014310, 0.000396, 0.067850 },
+    { 410.0, 0.043510, 0.001210, 0.207400 },
+    { 420.0, 0.134380, 0.004000, 0.645600 },
+    { 430.0, 0.283900, 0.011600, 1.385600 },
+    { 440.0, 0.348280, 0.023000, 1.747060 },
+    { 450.0, 0.336200, 0.038000, 1.772110 },
+    { 460.0, 0.290800, 0.060000, 1.669200 },
+    { 470.0, 0.195360, 0.090980, 1.287640 },
+    { 480.0, 0.095640, 0.139020, 0.812950 },
+    { 490.0, 0.032010, 0.208020, 0.465180 },
+    { 500.0, 0.004900, 0.323000, 0.272000 },
+    { 510.0, 0.009300, 0.503000, 0.158200 },
+    { 520.0, 0.063270, 0.710000, 0.078250 },
+    { 530.0, 0.165500, 0.862000, 0.042160 },
+    { 540.0, 0.290400, 0.954000, 0.020300 },
+    { 550.0, 0.433450, 0.994950, 0.008750 },
+    { 560.0, 0.594500, 0.995000, 0.003900 },
+    { 570.0, 0.762100, 0.952000, 0.002100 },
+    { 580.0, 0.916300, 0.870000, 0.001650 },
+    { 590.0, 1.026300, 0.757000, 0.001100 },
+    { 600.0, 1.062200, 0.631000, 0.000800 },
+    { 610.0, 1.002600, 0.503000, 0.000340 },
+    { 620.0, 0.854450, 0.381000, 0.000190 },
+    { 630.0, 0.642400, 0.265000, 0.000050 },
+    { 640.0, 0.447900, 0.175000, 0.000020 },
+    { 650.0, 0.283500, 0.107000, 0.000000 },
+    { 660.0, 0.164900, 0.061000, 0.000000 },
+    { 670.0, 0.087400, 0.032000, 0.000000 },
+    { 680.0, 0.046770, 0.017000, 0.000000 },
+    { 690.0, 0.022700, 0.008210, 0.000000 },
+    { 700.0, 0.011359, 0.004102, 0.000000 },
+    { 710.0, 0.005790, 0.002091, 0.000000 },
+    { 720.0, 0.002899, 0.001047, 0.000000 },
+    { 730.0, 0.001440, 0.000520, 0.000000 },
+    { 740.0, 0.000690, 0.000249, 0.000000 },
+    { 750.0, 0.000332, 0.000120, 0.000000 },
+    { 760.0, 0.000166, 0.000060, 0.000000 },
+    { 770.0, 0.000083, 0.000030, 0.000000 },
+    { 780.0, 0.000042, 0.000015, 0.000000 },
+};
+#define N_CIE ((int)(sizeof cie1931_10nm / sizeof cie1931_10nm[0]))
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+/* int_lo^hi of each CMF by the midpoint rule at 0.01 nm (the fit is smooth:
+ * its error is ~1e-9 of the integral). */
+static void cmf_integral(double lo, double hi, double out[3])
+{
+    int n = (int)((hi - lo) / 0.01 + 0.5);
+    double h = (hi - lo) / n;
+    out[0] = out[1] = out[2] = 0.0;
+    for (int i = 0; i < n; i++) {
+        double v[3];
+        alf_cie_xyz(lo + (i + 0.5) * h, v);
+        for (int c = 0; c < 3; c++) out[c] += v[c] * h;
+    }
+}
+
+static void test_cmf(void)
+{
+    /* Against the CIE table: the multi-lobe fit is good to ~1 % of each
+     * function's peak (WSS 2013, Fig. 2). */
+    double err[3] = { 0, 0, 0 };
+    for (int i = 0; i < N_CIE; i++) {
+        double v[3];
+        alf_cie_xyz(cie1931_10nm[i][0], v);
+        for (int c = 0; c < 3; c++) err[c] = fmax(err[c], fabs(v[c] - cie1931_10nm[i][c + 1]));
+    }
+    check_le("cmf: max |xbar - CIE 1931 10 nm table|", err[0], 0.02);
+    check_le("cmf: max |ybar - CIE 1931 10 nm table|", err[1], 0.02);
+    check_le("cmf: max |zbar - CIE 1931 10 nm table|", err[2], 0.02);
+
+    /* ybar peaks at 555 nm with value 1 by the definition of luminance. */
+    double v[3], peak = 0.0, at = 0.0;
+    alf_cie_xyz(555.0, v);
+    check_near("cmf: ybar(555 nm) = 1", v[1], 1.0, 0.02);
+    for (double nm = 500.0; nm <= 620.0; nm += 0.01) {
+        alf_cie_xyz(nm, v);
+        if (v[1] > peak) { peak = v[1]; at = nm; }
+    }
+    check_near("cmf: ybar peak value", peak, 1.0, 0.02);
+    check_near("cmf: ybar peak wavelength (nm)", at, 555.0, 3.0);
+
+    /* 106.857 = the CIE 1 nm table's sum of ybar over 360-830 nm; equal
+     * energy white has X = Y = Z by construction of the CMFs. */
+    double in[3];
+    cmf_integral(360.0, 830.0, in);
+    check_near("cmf: int ybar 360-830 nm", in[1], 106.857, 0.01 * 106.857);
+    check_near("cmf: int xbar / int ybar (equal-energy white)", in[0] / in[1], 1.0, 0.02);
+    check_near("cmf: int zbar / int ybar (equal-energy white)", in[2] / in[1], 1.0, 0.02);
+    /* And the 10 nm table's own sums agree with the fit's integrals. */
+    double ts[3] = { 0, 0, 0 };
+    for (int i = 0; i < N_CIE; i++)
+        for (int c = 0; c < 3; c++) ts[c] += 10.0 * cie1931_10nm[i][c + 1];
+    double fit[3];
+    cmf_integral(375.0, 785.0, fit);
+    check_near("cmf: int xbar 375-785 nm vs 10 nm table sum", fit[0], ts[0], 0.01 * ts[0]);
+    check_near("cmf: int zbar 375-785 nm vs 10 nm table sum", fit[2], ts[2], 0.01 * ts[2]);
+}
+
+static void test_srgb(void)
+{
+    /* IEC 61966-2-1's 4-digit matrices: ours are the exact solution from the
+     * primaries, so they agree with the rounded ones to ~5e-4. */
+    static const double m4_to_rgb[3][3] = {
+        { 3.2406, -1.5372, -0.4986 }, { -0.9689, 1.8758, 0.0415 }, { 0.0557, -0.2040, 1.0570 } };
+    static const double m4_to_xyz[3][3] = {
+        { 0.4124, 0.3576, 0.1805 }, { 0.2126, 0.7152, 0.0722 }, { 0.0193, 0.1192, 0.9505 } };
+    double e_rgb = 0.0, e_xyz = 0.0;
+    for (int j = 0; j < 3; j++) {
+        double unit[3] = { 0, 0, 0 }, col[3];
+        unit[j] = 1.0;
+        alf_xyz_to_linear_srgb(unit, col);
+        for (int i = 0; i < 3; i++) e_rgb = fmax(e_rgb, fabs(col[i] - m4_to_rgb[i][j]));
+        alf_linear_srgb_to_xyz(unit, col);
+        for (int i = 0; i < 3; i++) e_xyz = fmax(e_xyz, fabs(col[i] - m4_to_xyz[i][j]));
+    }
+    check_le("srgb: XYZ -> RGB vs IEC 4-digit matrix", e_rgb, 5e-4);
+    check_le("srgb: RGB -> XYZ vs IEC 4-digit matrix", e_xyz, 1e-4);
+
+    /* Round trips. */
+    static const double probes[][3] = {
+        { 0.95047, 1.0, 1.08883 }, { 0.2, 0.7, 0.1 }, { 1.5, -0.3, 4.0 }, { 1e-6, 2e-6, 5e-7 } };
+    double rt = 0.0;
+    for (int i = 0; i < 4; i++) {
+        double rgb[3], back[3];
+        alf_xyz_to_linear_srgb(probes[i], rgb);
+        alf_linear_srgb_to_xyz(rgb, back);
+        for (int c = 0; c < 3; c++) rt = fmax(rt, fabs(back[c] - probes[i][c]) / fmax(1.0, fabs(probes[i][c])));
+        alf_linear_srgb_to_xyz(probes[i], rgb);
+        alf_xyz_to_linear_srgb(rgb, back);
+        for (int c = 0; c < 3; c++) rt = fmax(rt, fabs(back[c] - probes[i][c]) / fmax(1.0, fabs(probes[i][c])));
+    }
+    check_le("srgb: XYZ <-> linear sRGB round trips", rt, 1e-12);
+
+    /* D65 (the 2-degree white, as commonly tabulated) is sRGB's white. */
+    double rgb[3];
+    alf_xyz_to_linear_srgb(probes[0], rgb);
+    double ew = fmax(fabs(rgb[0] - 1.0), fmax(fabs(rgb[1] - 1.0), fabs(rgb[2] - 1.0)));
+    check_le("srgb: D65 (0.95047, 1, 1.08883) -> (1, 1, 1)", ew, 1e-3);
+
+    /* Transfer curve. The standard's two pieces meet at 0.0031308 to 3e-8
+     * (its constants are rounded); encode(0.5) = 1.055 0.5^(1/2.4) - 0.055. */
+    double t = 0.0031308;
+    double below = alf_srgb_encode(t), above = alf_srgb_encode(nextafter(t, 1.0));
+    check_near("srgb: encode(0.0031308) = 12.92 x", below, 12.92 * t, 1e-15);
+    check_near("srgb: encode continuous across 0.0031308", above, below, 1e-7);
+    check_near("srgb: encode(0.5)", alf_srgb_encode(0.5), 0.735356983052449, 1e-12);
+    check_true("srgb: encode(1) = 1, encode(0) = 0", alf_srgb_encode(1.0) == 1.0 && alf_srgb_encode(0.0) == 0.0,
+               "exact");
+    check_true("srgb: encode clamps (-1, 2, NaN) to (0, 1, 0)",
+               alf_srgb_encode(-1.0) == 0.0 && alf_srgb_encode(2.0) == 1.0 && alf_srgb_encode(NAN) == 0.0,
+               "exact");
+    /* Monotone over [0, 1]. */
+    int mono = 1;
+    for (int i = 1; i <= 10000; i++) mono &= alf_srgb_encode(i * 1e-4) > alf_srgb_encode((i - 1) * 1e-4);
+    check_true("srgb: encode strictly increasing on a 1e-4 grid", mono, "monotone");
+}
+
+static void test_delta_e(void)
+{
+    const double black[3] = { 0, 0, 0 }, white[3] = { 1, 1, 1 }, red[3] = { 1, 0, 0 };
+    const double c1[3] = { 0.3, 0.5, 0.2 };
+    check_near("dE76: identical colours", alf_delta_e76(c1, c1), 0.0, 0.0);
+    check_near("dE76: black vs white", alf_delta_e76(black, white), 100.0, 1e-12);
+    /* Greys: a* = b* = 0, L* = 116 Y^(1/3) - 16 above (6/29)^3. */
+    const double g2[3] = { 0.2, 0.2, 0.2 }, g1[3] = { 0.1, 0.1, 0.1 };
+    check_near("dE76: grey 0.2 vs grey 0.1 = 116 (cbrt 0.2 - cbrt 0.1)", alf_delta_e76(g2, g1),
+               116.0 * (cbrt(0.2) - cbrt(0.1)), 1e-9);
+    /* Below (6/29)^3 = 0.008856 the linear piece: L* = 903.3 Y. */
+    const double g0[3] = { 0.001, 0.001, 0.001 };
+    check_near("dE76: grey 0.001 vs black = (29/3)^3 0.001", alf_delta_e76(g0, black),
+               pow(29.0 / 3.0, 3) * 0.001, 1e-9);
+    /* sRGB red is L*a*b* (53.2408, 80.0925, 67.2032) with white
+     * (0.95047, 1, 1.08883) (B. Lindbloom's calculator); our white, from the
+     * primaries, differs by ~1e-4. */
+    check_near("dE76: red vs black", alf_delta_e76(red, black),
+               sqrt(53.2408 * 53.2408 + 80.0925 * 80.0925 + 67.2032 * 67.2032), 0.01);
+    check_near("dE76: symmetric", alf_delta_e76(red, c1), alf_delta_e76(c1, red), 1e-12);
+}
+
+static int contains(const char *s, const char *what) { return strstr(s, what) != NULL; }
+
+static void test_spectrum(void)
+{
+    alf_spectrum s;
+    alf_error err;
+    double ones[ALF_MAX_WAVELENGTHS], rgb[3];
+    for (int i = 0; i < ALF_MAX_WAVELENGTHS; i++) ones[i] = 1.0;
+
+    /* 31 bins over 400-710 nm: centres 405, 415, ..., 705 nm, in metres. */
+    alf_result r = alf_spectrum_make(&s, 31, 400.0, 710.0, &err);
+    check_true("spectrum: make(31, 400, 710) ok", r == ALF_OK && s.n == 31, "ALF_OK");
+    check_near("spectrum: lambda[0] = 405 nm (m)", s.lambda[0], 405e-9, 1e-21);
+    check_near("spectrum: lambda[30] = 705 nm (m)", s.lambda[30], 705e-9, 1e-21);
+    alf_spectrum_resolve(&s, ones, rgb);
+    double ew = fmax(fabs(rgb[0] - 1.0), fmax(fabs(rgb[1] - 1.0), fabs(rgb[2] - 1.0)));
+    check_le("spectrum: 31 wavelengths, I = 1 resolves to (1, 1, 1)", ew, 1e-12);
+
+    /* Before balancing, weight = M^-1 CMF(lambda) bin: the balance is one
+     * positive factor per channel, so ratios across wavelengths of one
+     * channel are those of the CMF rows in sRGB. */
+    double a[3], b[3], ra[3], rb[3];
+    alf_cie_xyz(505.0, a);
+    alf_cie_xyz(605.0, b);
+    alf_xyz_to_linear_srgb(a, ra);
+    alf_xyz_to_linear_srgb(b, rb);
+    double er = 0.0;
+    for (int c = 0; c < 3; c++)
+        er = fmax(er, fabs(s.weight[10][c] / s.weight[20][c] - ra[c] / rb[c]) / fabs(ra[c] / rb[c]));
+    check_le("spectrum: weight ratios 505/605 nm = sRGB(CMF) ratios", er, 1e-12);
+
+    r = alf_spectrum_make(&s, 7, 380.0, 780.0, &err);
+    alf_spectrum_resolve(&s, ones, rgb);
+    ew = fmax(fabs(rgb[0] - 1.0), fmax(fabs(rgb[1] - 1.0), fabs(rgb[2] - 1.0)));
+    check_le("spectrum: 7 wavelengths, I = 1 resolves to (1, 1, 1)", r == ALF_OK ? ew : 1.0, 1e-12);
+
+    /* Resolve is linear: 0.25 everywhere gives 0.25. */
+    double q[ALF_MAX_WAVELENGTHS];
+    for (int i = 0; i < 7; i++) q[i] = 0.25;
+    alf_spectrum_resolve(&s, q, rgb);
+    check_near("spectrum: I = 0.25 resolves to 0.25 (green)", rgb[1], 0.25, 1e-12);
+
+    r = alf_spectrum_make(&s, 1, 550.0, NAN, &err);
+    alf_spectrum_resolve(&s, ones, rgb);
+    check_true("spectrum: n = 1 (hi ignored) gives 550 nm and grey (1, 1, 1)",
+               r == ALF_OK && s.n == 1 && s.lambda[0] == 550e-9 && rgb[0] == 1.0 && rgb[1] == 1.0 &&
+                   rgb[2] == 1.0,
+               "exact");
+
+    /* Rejections, each naming its parameter. s stays as it was. */
+    struct { const char *name; int n; double lo, hi; const char *want; } bad[] = {
+        { "n = 0", 0, 400, 700, "n = 0" },
+        { "n = 65", 65, 400, 700, "n = 65" },
+        { "n = -3", -3, 400, 700, "n = -3" },
+        { "lo NaN", 7, NAN, 700, "lo_nm" },
+        { "lo = 0", 7, 0.0, 700, "lo_nm = 0" },
+        { "lo = -5, n = 1", 1, -5.0, 0, "lo_nm = -5" },
+        { "lo inf, n = 1", 1, INFINITY, 0, "lo_nm" },
+        { "hi < lo", 7, 700, 400, "hi_nm = 400" },
+        { "hi = lo, n > 1", 7, 500, 500, "hi_nm = 500" },
+        { "hi NaN, n > 1", 7, 400, NAN, "hi_nm" },
+        { "deep red range, no net green", 4, 660, 700, "green channel" },
+        { "n = 2 over 380-780 nm, no net red", 2, 380, 780, "red channel" },
+    };
+    alf_spectrum keep;
+    alf_spectrum_make(&keep, 3, 450, 650, NULL);
+    for (unsigned i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        alf_spectrum t = keep;
+        memset(&err, 0, sizeof err);
+        r = alf_spectrum_make(&t, bad[i].n, bad[i].lo, bad[i].hi, &err);
+        char what[96];
+        snprintf(what, sizeof what, "spectrum: rejects %s", bad[i].name);
+        int ok = r == ALF_ERR_PARAM && err.code == ALF_ERR_PARAM && contains(err.msg, bad[i].want) &&
+                 memcmp(&t, &keep, sizeof t) == 0;
+        check_true(what, ok, err.msg);
+        /* And with err NULL: the same code, no crash. */
+        r = alf_spectrum_make(&t, bad[i].n, bad[i].lo, bad[i].hi, NULL);
+        if (r != ALF_ERR_PARAM) check_true(what, 0, "err = NULL changed the result");
+    }
+    alf_spectrum_make(&s, 0, 400, 700, &err);
+    check_true("spectrum: n = 0 message as documented",
+               strcmp(err.msg, "spectrum: wavelength count n = 0 is out of range [1, 64]") == 0, err.msg);
+}
+
+int main(void)
+{
+    double t0 = now_s();
+    test_cmf();
+    test_srgb();
+    test_delta_e();
+    test_spectrum();
+    printf("(%.2f s)\n", now_s() - t0);
+    return check_summary("test_spectrum");
+}
