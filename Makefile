@@ -22,7 +22,7 @@ TESTS    = $(TEST_SRC:tests/%.c=$(B)/tests/%)
 PROGS    = $(B)/alf-probe $(B)/alf-render $(B)/alf-view $(B)/alf-bench
 PROGS   := $(filter $(patsubst demos/%.c,$(B)/%,$(wildcard demos/alf-*.c)),$(PROGS))
 
-.PHONY: all deps run demo test validate bench chart sanitize golden-update install clean
+.PHONY: all deps run demo test validate sanitize golden-update clean
 all: $(B)/.deps $(B)/libalf.a $(B)/libeng.a $(PROGS) $(TESTS)
 
 deps: $(B)/.deps
@@ -65,9 +65,21 @@ $(B)/tests/%: $(B)/obj/tests/%.o $(B)/libeng.a $(B)/libalf.a
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@
 
-# Until the renderer renders a gallery, `make run` shows the validation report.
+SCENES = young aperture box wavy lens fabric
+
+# The gallery: every scene at 512x512 into build/gallery, one summary line each.
 run: all
-	@$(MAKE) --no-print-directory validate
+	@mkdir -p $(B)/gallery
+	@for s in $(SCENES); do $(B)/alf-render $$s -o $(B)/gallery/$$s.png || exit 1; done
+	@$(B)/alf-render young --white -o $(B)/gallery/young-white.png
+	@$(B)/alf-render aperture --distance 3000 -o $(B)/gallery/aperture-far.png
+	@$(B)/alf-render lens --fnumber 16 -o $(B)/gallery/lens-f16.png
+	@echo "gallery written to $(B)/gallery/"
+
+demo: run
+
+golden-update: all
+	$(B)/tests/test_render --update
 
 validate: all
 	@$(B)/tests/test_optics

@@ -1,0 +1,523 @@
+/* eng_frame.c - one frame: meshes, G-buffer, shadow map, the ALF shading
+ * pass over tiles, resolve to an image (architecture.md steps 1-6, 8, 9). */
+#include "eng_scene.h"
+#include <math.h>
+#include <omp.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+static eng_result fail(eng_error *err, eng_result code, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static eng_result fail(eng_error *err, eng_result code, const char *fmt, ...)
+{
+    if (err) {
+        va_list ap;
+        err->code = code;
+        va_start(ap, fmt);
+        vsnprintf(err->msg, sizeof err->msg, fmt, ap);
+        va_end(ap);
+    }
+    return code;
+}
+
+eng_result eng_frame_create(int w, int h, int nl, eng_frame **out, eng_error *err)
+{
+    *out = NULL;
+    if (w < 1 || h < 1 || w > ENG_MAX_DIM || h > ENG_MAX_DIM)
+        return fail(err, ENG_ERR_PARAM, "frame size %dx%d is outside 1..%d", w, h, ENG_MAX_DIM);
+    if (nl < 1 || nl > ALF_MAX_WAVELENGTHS)
+        return fail(err, ENG_ERR_PARAM, "frame wavelengths %d outside 1..%d", nl, ALF_MAX_WAVELENGTHS);
+    eng_frame *f = calloc(1, sizeof *f);
+    if (!f) return fail(err, ENG_ERR_ALLOC, "frame: out of memory");
+    f->w = w, f->h = h, f->nl = nl;
+    f->irr = calloc((size_t)w * h * nl, sizeof *f->irr);
+    f->rgb = calloc((size_t)w * h * 3, sizeof *f->rgb);
+    eng_result r = eng_image_create(w, h, 3, &f->png, err);
+    if (r || !f->irr || !f->rgb) {
+        eng_frame_destroy(f);
+        return r ? r : fail(err, ENG_ERR_ALLOC, "frame: out of memory for %dx%d x %d", w, h, nl);
+    }
+    *out = f;
+    return ENG_OK;
+}
+
+void eng_frame_destroy(eng_frame *f)
+{
+    if (!f) return;
+    free(f->irr);
+    free(f->rgb);
+    eng_image_destroy(f->png);
+    free(f);
+}
+
+static eng_result make_mesh(const eng_mesh_spec *m, double t, int id, eng_mesh **out, eng_error *err)
+{
+    eng_result r;
+    switch (m->kind) {
+    case ENG_MESH_PLANE: r = eng_mesh_plane_create(&m->plane, out, err); break;
+    case ENG_MESH_BOX:
+    case ENG_MESH_ROOM: {
+        eng_box_desc b = m->box;
+        b.inward = m->kind == ENG_MESH_ROOM;
+        r = eng_mesh_box_create(&b, out, err);
+        break;
+    }
+    case ENG_MESH_WAVY: r = eng_mesh_wavy_create(&m->wavy, t, out, err); break;
+    case ENG_MESH_OBJ: {
+        r = eng_mesh_load_obj(m->obj_path, out, err);
+        if (r) break;
+        double sc = m->obj_scale > 0 ? m->obj_scale : 1.0;
+        for (int i = 0; i < (*out)->nv; i++)
+            for (int k = 0; k < 3; k++) (*out)->pos[3 * i + k] = (*out)->pos[3 * i + k] * sc + m->obj_offset[k];
+        break;
+    }
+    default: return fail(err, ENG_ERR_PARAM, "mesh kind %d is unknown", (int)m->kind);
+    }
+    if (r) return r;
+    for (int c = 0; c < 3; c++) (*out)->albedo[c] = m->albedo[c];
+    (*out)->id = id;
+    return ENG_OK;
+}
+
+/* What the shading pass needs of the occluder: one gather per wavelength,
+ * and the beam outside which its light is negligible. */
+typedef struct optics {
+    int nl;
+    alf_gather *g[ALF_MAX_WAVELENGTHS];
+    double th0[2], half[2], spread[2], zs; /* beam: centre slope, half width at the occluder, spread */
+    int planar;
+    eng_shadow *shadow;
+} optics;
+
+static void optics_free(optics *o)
+{
+    for (int l = 0; l < o->nl; l++) alf_gather_destroy(o->g[l]);
+    eng_shadow_destroy(o->shadow);
+}
+
+static double dot3(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+/* The geometric beam through the occluder along the source's rays, widened by
+ * diffraction to the tenth side lobe of its narrowest opening, 10 lambda / a:
+ * beyond that the sinc^2 envelope is below 1e-3 of the peak. */
+static eng_result beam(const eng_scene *s, optics *o, eng_error *err)
+{
+    double n[3], u[3], v[3];
+    memcpy(u, s->occluder.u, sizeof u);
+    double nu = sqrt(dot3(u, u));
+    for (int k = 0; k < 3; k++) u[k] /= nu;
+    double pv = dot3(s->occluder.v, u);
+    for (int k = 0; k < 3; k++) v[k] = s->occluder.v[k] - pv * u[k];
+    double nv = sqrt(dot3(v, v));
+    for (int k = 0; k < 3; k++) v[k] /= nv;
+    n[0] = u[1] * v[2] - u[2] * v[1], n[1] = u[2] * v[0] - u[0] * v[2], n[2] = u[0] * v[1] - u[1] * v[0];
+    double lmax = 0;
+    for (int l = 0; l < s->spectrum.n; l++) lmax = fmax(lmax, s->spectrum.lambda[l]);
+    for (int k = 0; k < 2; k++) {
+        alf_transformer *t;
+        alf_error ae;
+        if (alf_transformer_create(k ? &s->occluder.y : &s->occluder.x, lmax, &t, &ae))
+            return fail(err, ENG_ERR_PARAM, "occluder: %s", ae.msg);
+        double feat = alf_transformer_feature(t), span = alf_transformer_span(t);
+        o->half[k] = 0.5 * span;
+        o->spread[k] = feat > 0 ? 10 * lmax / feat : 4.0;
+        alf_transformer_destroy(t);
+    }
+    o->zs = 0;
+    if (s->source.kind == ALF_SOURCE_PLANE) {
+        double dz = dot3(s->source.dir, n);
+        o->th0[0] = dot3(s->source.dir, u) / dz;
+        o->th0[1] = dot3(s->source.dir, v) / dz;
+    } else {
+        double d[3] = {s->source.pos[0] - s->occluder.origin[0], s->source.pos[1] - s->occluder.origin[1],
+                       s->source.pos[2] - s->occluder.origin[2]};
+        o->zs = -dot3(d, n);
+        o->th0[0] = -dot3(d, u) / o->zs;
+        o->th0[1] = -dot3(d, v) / o->zs;
+    }
+    return ENG_OK;
+}
+
+static int in_beam(const optics *o, const double p[3])
+{
+    if (!(p[2] > 0)) return 0;
+    if (o->planar) return 1;
+    for (int k = 0; k < 2; k++) {
+        double grow = o->zs > 0 ? 1 + p[2] / o->zs : 1;
+        if (fabs(p[k] - o->th0[k] * p[2]) > o->half[k] * grow + p[2] * o->spread[k]) return 0;
+    }
+    return 1;
+}
+
+static eng_result optics_make(const eng_scene *s, const eng_gbuffer *gb, const eng_mesh *const *meshes, int nm,
+                              optics *o, eng_error *err)
+{
+    memset(o, 0, sizeof *o);
+    o->planar = s->planar_screen;
+    eng_result r = beam(s, o, err);
+    if (r) return r;
+    alf_gather_desc d = {0};
+    d.occ = s->occluder;
+    d.src = s->source;
+    d.method = s->render.method;
+    d.samples = s->render.samples;
+    d.tol = s->render.tol;
+    /* Receivers: the visible pixels inside the beam, in the occluder frame. */
+    alf_gather *probe;
+    alf_error ae;
+    d.lambda = s->spectrum.lambda[0];
+    d.receivers.lo[2] = d.receivers.hi[2] = 1;
+    alf_gather_desc pd = d;
+    pd.method = ALF_METHOD_SEPARABLE;
+    pd.samples = 1;
+    if (alf_gather_create(&pd, &probe, &ae)) return fail(err, ENG_ERR_PARAM, "%s: %s", s->name, ae.msg);
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    long count = 0;
+    for (long k = 0; k < (long)gb->w * gb->h; k++) {
+        if (gb->id[k] < 0) continue;
+        double p[3];
+        alf_gather_to_local(probe, gb->pos + 3 * k, p);
+        if (!in_beam(o, p)) continue;
+        for (int c = 0; c < 3; c++) lo[c] = fmin(lo[c], p[c]), hi[c] = fmax(hi[c], p[c]);
+        count++;
+    }
+    alf_gather_destroy(probe);
+    if (count == 0) return ENG_OK; /* nothing visible is lit by the occluder */
+    memcpy(d.receivers.lo, lo, sizeof lo);
+    memcpy(d.receivers.hi, hi, sizeof hi);
+    o->nl = s->spectrum.n;
+    for (int l = 0; l < o->nl; l++) {
+        d.lambda = s->spectrum.lambda[l];
+        if (alf_gather_create(&d, &o->g[l], &ae)) {
+            o->nl = l;
+            optics_free(o);
+            return fail(err, ENG_ERR_PARAM, "%s at %.1f nm: %s", s->name, d.lambda * 1e9, ae.msg);
+        }
+    }
+    if (s->shadows) {
+        /* Depth from the occluder's centre along its normal over the beam. */
+        double ang = 0;
+        for (int k = 0; k < 2; k++) ang = fmax(ang, fabs(atan(o->th0[k])) + atan(o->spread[k]));
+        double fov = fmin(2 * ang + 0.2, 170 * M_PI / 180), nrm[3], tgt[3], up[3];
+        double u[3], v[3];
+        memcpy(u, s->occluder.u, sizeof u);
+        memcpy(v, s->occluder.v, sizeof v);
+        nrm[0] = u[1] * v[2] - u[2] * v[1], nrm[1] = u[2] * v[0] - u[0] * v[2], nrm[2] = u[0] * v[1] - u[1] * v[0];
+        for (int k = 0; k < 3; k++) tgt[k] = s->occluder.origin[k] + nrm[k], up[k] = v[k];
+        eng_shadow_desc sd = {0};
+        sd.camera = eng_camera_look_at(s->occluder.origin, tgt, up, fov, 1e-5, 100);
+        sd.w = sd.h = 1024;
+        if ((r = eng_shadow_create(&sd, &o->shadow, err)) || (r = eng_shadow_render(o->shadow, meshes, nm, err))) {
+            optics_free(o);
+            return r;
+        }
+    }
+    return ENG_OK;
+}
+
+/* Lens: the edge response per wavelength, E(X) = int_{-inf}^X LSF / int LSF,
+ * by the trapezoid rule on a grid far finer than the PSF's first zero. */
+static eng_result lens_edge(const eng_scene *s, eng_frame *f, eng_error *err)
+{
+    int w = f->w, nl = s->spectrum.n;
+    double sx = s->screen[0];
+    for (int l = 0; l < nl; l++) {
+        double lam = s->spectrum.lambda[l], a = s->occluder.x.width, z0 = lam * s->focal / a;
+        double R = fmax(0.5 * sx + 40 * z0, 80 * z0), h = z0 / 8;
+        int n = (int)ceil(2 * R / h) + 1;
+        alf_gather_desc d = {0};
+        d.occ = s->occluder;
+        d.occ.y.kind = ALF_TX_OPEN;
+        d.src = s->source;
+        d.lambda = lam;
+        d.method = ALF_METHOD_SEPARABLE;
+        d.samples = s->render.samples;
+        d.tol = s->render.tol;
+        d.receivers.lo[0] = -R, d.receivers.hi[0] = R;
+        d.receivers.lo[2] = d.receivers.hi[2] = s->focal;
+        alf_gather *g;
+        alf_error ae;
+        if (alf_gather_create(&d, &g, &ae)) return fail(err, ENG_ERR_PARAM, "%s: %s", s->name, ae.msg);
+        if (l == 0) f->plan = *alf_gather_plan(g);
+        double *cum = malloc(sizeof *cum * (size_t)n), *lsf = malloc(sizeof *lsf * (size_t)n);
+        if (!cum || !lsf) {
+            free(cum), free(lsf), alf_gather_destroy(g);
+            return fail(err, ENG_ERR_ALLOC, "lens: out of memory");
+        }
+#pragma omp parallel for schedule(static)
+        for (int i = 0; i < n; i++) lsf[i] = alf_gather_axis(g, 0, -R + i * h, s->focal);
+        cum[0] = 0;
+        for (int i = 1; i < n; i++) cum[i] = cum[i - 1] + 0.5 * h * (lsf[i - 1] + lsf[i]);
+        for (int i = 0; i < w; i++) {
+            double X = -0.5 * sx + (i + 0.5) * sx / w, u = (X + R) / h;
+            int k = (int)floor(u);
+            double e = k < 0 ? 0 : k >= n - 1 ? cum[n - 1] : cum[k] + (u - k) * (cum[k + 1] - cum[k]);
+            e /= cum[n - 1];
+            for (int j = 0; j < f->h; j++) f->irr[((size_t)j * w + i) * nl + l] = (float)e;
+        }
+        free(cum), free(lsf);
+        alf_gather_destroy(g);
+    }
+    for (long k = 0; k < (long)f->w * f->h; k++) {
+        double rgb[3], irr[ALF_MAX_WAVELENGTHS];
+        for (int l = 0; l < nl; l++) irr[l] = f->irr[k * nl + l];
+        alf_spectrum_resolve(&s->spectrum, irr, rgb);
+        for (int c = 0; c < 3; c++) f->rgb[3 * k + c] = (float)rgb[c];
+    }
+    return ENG_OK;
+}
+
+/* Fabric: a distant light seen through the curtain spreads into the curtain's
+ * far-field pattern around its direction. The pattern depends on angle only
+ * (the rendered point's pattern applied to the whole scene): per axis
+ * F(theta) = Z Ix(theta Z, Z) at a Fraunhofer distance Z, so that
+ * F(theta_x) F(theta_y) is irradiance times Z^2, per steradian. */
+static eng_result fabric(const eng_scene *s, const eng_gbuffer *gb, eng_frame *f, eng_error *err)
+{
+    int w = f->w, h = f->h, nl = s->spectrum.n, nL = s->nlights;
+    double right[3], up[3], fwd[3];
+    eng_camera_basis(&s->camera, right, up, fwd);
+    double ty = tan(0.5 * s->camera.fovy), asp = s->camera.aspect > 0 ? s->camera.aspect : (double)w / h;
+    double tx = ty * asp;
+    double W = fmax(s->occluder.x.width, s->occluder.y.width);
+    /* Power per steradian E I Z^2 over the pupil (the tile) is the radiance
+     * a pixel sees: E F(theta_x) F(theta_y) / (Wx Wy). */
+    double pupil = 1.0 / (s->occluder.x.width * s->occluder.y.width);
+    size_t per = (size_t)nL * nl;
+    double *fx = calloc(per * (size_t)w, sizeof *fx), *fy = calloc(per * (size_t)h, sizeof *fy);
+    if (!fx || !fy) {
+        free(fx), free(fy);
+        return fail(err, ENG_ERR_ALLOC, "fabric: out of memory");
+    }
+    for (int l = 0; l < nl; l++) {
+        double lam = s->spectrum.lambda[l], Z = 100 * W * W / lam;
+        alf_gather_desc d = {0};
+        d.occ = s->occluder;
+        d.src = (alf_source){.kind = ALF_SOURCE_PLANE, .dir = {0, 0, 0}};
+        /* along the occluder's normal: u x v */
+        d.src.dir[0] = d.occ.u[1] * d.occ.v[2] - d.occ.u[2] * d.occ.v[1];
+        d.src.dir[1] = d.occ.u[2] * d.occ.v[0] - d.occ.u[0] * d.occ.v[2];
+        d.src.dir[2] = d.occ.u[0] * d.occ.v[1] - d.occ.u[1] * d.occ.v[0];
+        d.lambda = lam;
+        d.method = ALF_METHOD_SEPARABLE;
+        d.samples = s->render.samples;
+        d.tol = s->render.tol > 0 ? s->render.tol : 1e-3;
+        double reach = 2.2 * fmax(tx, ty);
+        d.receivers.lo[0] = d.receivers.lo[1] = -reach * Z;
+        d.receivers.hi[0] = d.receivers.hi[1] = reach * Z;
+        d.receivers.lo[2] = d.receivers.hi[2] = Z;
+        alf_gather *g;
+        alf_error ae;
+        if (alf_gather_create(&d, &g, &ae)) {
+            free(fx), free(fy);
+            return fail(err, ENG_ERR_PARAM, "%s: %s", s->name, ae.msg);
+        }
+        if (l == 0) f->plan = *alf_gather_plan(g);
+        for (int L = 0; L < nL; L++) {
+            double dl[3], ox, oy;
+            for (int k = 0; k < 3; k++) dl[k] = s->lights[L].pos[k] - s->camera.eye[k];
+            double dz = dot3(dl, fwd);
+            /* occluder frame: x = camera right, y = camera down */
+            ox = dot3(dl, right) / dz;
+            oy = -dot3(dl, up) / dz;
+            double *cx = fx + ((size_t)L * nl + l) * (size_t)w, *cy = fy + ((size_t)L * nl + l) * (size_t)h;
+#pragma omp parallel for schedule(static)
+            for (int i = 0; i < w; i++) {
+                double th = (2.0 * (i + 0.5) / w - 1) * tx - ox;
+                cx[i] = Z * alf_gather_axis(g, 0, th * Z, Z);
+            }
+#pragma omp parallel for schedule(static)
+            for (int j = 0; j < h; j++) {
+                double th = -(1 - 2.0 * (j + 0.5) / h) * ty - oy;
+                cy[j] = Z * alf_gather_axis(g, 1, th * Z, Z);
+            }
+        }
+        alf_gather_destroy(g);
+    }
+#pragma omp parallel for schedule(static)
+    for (int j = 0; j < h; j++)
+        for (int i = 0; i < w; i++) {
+            size_t k = (size_t)j * w + i;
+            double irr[ALF_MAX_WAVELENGTHS] = {0}, rgb[3] = {0, 0, 0};
+            for (int L = 0; L < nL; L++) {
+                double dl[3];
+                for (int c = 0; c < 3; c++) dl[c] = s->lights[L].pos[c] - s->camera.eye[c];
+                double e = pupil / dot3(dl, dl);
+                double lr[3];
+                for (int l = 0; l < nl; l++) irr[l] = fx[((size_t)L * nl + l) * w + i] * fy[((size_t)L * nl + l) * h + j] * e;
+                alf_spectrum_resolve(&s->spectrum, irr, lr);
+                for (int c = 0; c < 3; c++) rgb[c] += lr[c] * s->lights[L].power[c];
+                for (int l = 0; l < nl; l++) f->irr[k * nl + l] += (float)irr[l];
+            }
+            if (gb->id[k] >= 0)
+                for (int c = 0; c < 3; c++) rgb[c] += gb->albedo[3 * k + c] / M_PI * s->ambient[c];
+            for (int c = 0; c < 3; c++) f->rgb[3 * k + c] = (float)rgb[c];
+        }
+    free(fx), free(fy);
+    return ENG_OK;
+}
+
+/* Direct light and the ALF irradiance at each visible pixel, one tile per task. */
+static void shade_surface(const eng_scene *s, const eng_gbuffer *gb, const optics *o, eng_frame *f)
+{
+    eng_tile_grid grid = gb->grid;
+    int nl = f->nl;
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int t = 0; t < grid.count; t++) {
+        eng_rect r = eng_tile_grid_rect(&grid, t);
+        for (int j = r.y0; j < r.y1; j++)
+            for (int i = r.x0; i < r.x1; i++) {
+                size_t k = (size_t)j * gb->w + i;
+                float *out = f->rgb + 3 * k;
+                if (gb->id[k] < 0) {
+                    out[0] = out[1] = out[2] = 0;
+                    continue;
+                }
+                const double *p = gb->pos + 3 * k;
+                double nrm[3] = {gb->normal[3 * k], gb->normal[3 * k + 1], gb->normal[3 * k + 2]};
+                double e[3] = {s->ambient[0], s->ambient[1], s->ambient[2]};
+                for (int L = 0; L < s->nlights; L++) {
+                    double d[3] = {s->lights[L].pos[0] - p[0], s->lights[L].pos[1] - p[1], s->lights[L].pos[2] - p[2]};
+                    double r2 = dot3(d, d), c = dot3(d, nrm) / sqrt(r2);
+                    if (c > 0)
+                        for (int q = 0; q < 3; q++) e[q] += s->lights[L].power[q] * c / r2;
+                }
+                if (o->nl > 0) {
+                    double loc[3];
+                    alf_gather_to_local(o->g[0], p, loc);
+                    if (in_beam(o, loc) && (!o->shadow || eng_shadow_visible(o->shadow, p, 2e-5))) {
+                        double irr[ALF_MAX_WAVELENGTHS], rgb[3];
+                        for (int l = 0; l < nl; l++) {
+                            irr[l] = alf_gather_irradiance_local(o->g[l], loc[0], loc[1], loc[2]);
+                            f->irr[k * nl + l] = (float)irr[l];
+                        }
+                        /* Surface irradiance: I cos, the angle between the normal
+                         * and the way back to the occluder. A planar screen is
+                         * seen from behind, its normal along the light. */
+                        double d[3] = {s->occluder.origin[0] - p[0], s->occluder.origin[1] - p[1],
+                                       s->occluder.origin[2] - p[2]};
+                        double c = dot3(d, nrm) / sqrt(dot3(d, d));
+                        if (o->planar) c = fabs(c);
+                        alf_spectrum_resolve(&s->spectrum, irr, rgb);
+                        if (c > 0)
+                            for (int q = 0; q < 3; q++) e[q] += s->source_scale * c * rgb[q];
+                    }
+                }
+                for (int q = 0; q < 3; q++) out[q] = (float)(gb->albedo[3 * k + q] / M_PI * e[q]);
+            }
+    }
+}
+
+static void resolve(const eng_scene *s, eng_frame *f)
+{
+    long n = (long)f->w * f->h;
+    double peak = 0;
+    for (long k = 0; k < n; k++)
+        for (int c = 0; c < 3; c++) peak = fmax(peak, f->rgb[3 * k + c]);
+    double ex = s->render.exposure > 0 ? s->render.exposure : (peak > 0 ? 1.0 / peak : 1.0);
+    double range = s->render.log_range > 0 ? s->render.log_range : 4.0;
+    eng_image *img = f->png;
+#pragma omp parallel for schedule(static)
+    for (int j = 0; j < f->h; j++)
+        for (int i = 0; i < f->w; i++) {
+            long k = (long)j * f->w + i;
+            double v[3];
+            for (int c = 0; c < 3; c++) v[c] = f->rgb[3 * k + c] * ex;
+            if (s->render.tonemap == ENG_TONE_LOG) {
+                /* log intensity, as the paper shows: luminance mapped over
+                 * `range` decades below the peak, chromaticity kept */
+                double y = 0.2126 * v[0] + 0.7152 * v[1] + 0.0722 * v[2];
+                double m = fmax(v[0], fmax(v[1], v[2]));
+                double t = y > 0 ? fmax(0.0, 1.0 + log10(y) / range) : 0.0;
+                for (int c = 0; c < 3; c++) v[c] = m > 0 ? t * v[c] / m : 0.0;
+            }
+            uint8_t *px = img->pixels + (size_t)j * img->stride + 3 * (size_t)i;
+            for (int c = 0; c < 3; c++) {
+                double e = alf_srgb_encode(v[c] < 0 ? 0 : v[c] > 1 ? 1 : v[c]);
+                px[c] = (uint8_t)lround(e * 255.0);
+            }
+        }
+}
+
+eng_result eng_frame_render(const eng_scene *s, eng_frame *f, eng_error *err)
+{
+    eng_result r;
+    double t0 = omp_get_wtime();
+    if ((r = eng_scene_check(s, err))) return r;
+    if (f->w != s->render.w || f->h != s->render.h || f->nl != s->spectrum.n)
+        return fail(err, ENG_ERR_PARAM, "frame %dx%d x %d does not match the scene's %dx%d x %d", f->w, f->h, f->nl,
+                    s->render.w, s->render.h, s->spectrum.n);
+    memset(f->irr, 0, sizeof *f->irr * (size_t)f->w * f->h * f->nl);
+    memset(&f->plan, 0, sizeof f->plan);
+
+    eng_mesh *meshes[ENG_SCENE_MAX_MESHES] = {0};
+    eng_raster *ras = NULL;
+    eng_gbuffer *gb = NULL;
+    optics o = {0};
+    for (int i = 0; i < s->nmeshes; i++)
+        if ((r = make_mesh(&s->meshes[i], s->time, i, &meshes[i], err))) goto done;
+    eng_raster_desc rd = {.w = f->w, .h = f->h, .tile = s->render.tile, .cull = ENG_CULL_BACK};
+    if ((r = eng_raster_create(&rd, &ras, err)) || (r = eng_gbuffer_create(f->w, f->h, &gb, err)) ||
+        (r = eng_raster_begin(ras, &s->camera, err)))
+        goto done;
+    for (int i = 0; i < s->nmeshes; i++)
+        if ((r = eng_raster_draw(ras, meshes[i], err))) goto done;
+    if ((r = eng_raster_gbuffer(ras, gb, err))) goto done;
+    double t1 = omp_get_wtime();
+
+    if (s->shading == ENG_SHADE_LENS_EDGE) {
+        r = lens_edge(s, f, err);
+    } else if (s->shading == ENG_SHADE_FABRIC) {
+        r = fabric(s, gb, f, err);
+    } else {
+        if (s->has_occluder &&
+            (r = optics_make(s, gb, (const eng_mesh *const *)meshes, s->nmeshes, &o, err)))
+            goto done;
+        if (o.nl > 0) f->plan = *alf_gather_plan(o.g[0]);
+        shade_surface(s, gb, &o, f);
+    }
+    if (r) goto done;
+    resolve(s, f);
+    double t2 = omp_get_wtime();
+    f->ms_gbuffer = 1e3 * (t1 - t0);
+    f->ms_shade = 1e3 * (t2 - t1);
+    f->ms_total = 1e3 * (t2 - t0);
+    char wl[64];
+    if (s->spectrum.n == 1) snprintf(wl, sizeof wl, "1 wavelength (%.0f nm)", s->spectrum.lambda[0] * 1e9);
+    else snprintf(wl, sizeof wl, "%d wavelengths (%.0f-%.0f nm)", s->spectrum.n, s->spectrum.lambda[0] * 1e9,
+                  s->spectrum.lambda[s->spectrum.n - 1] * 1e9);
+    snprintf(f->summary, sizeof f->summary, "%s %dx%d t=%.3f s: %s; x %d y %d samples per axis (%s, Nyquist %d, %d)%s%s; %.1f ms",
+             s->name, f->w, f->h, s->time, wl, f->plan.x.samples, f->plan.y.samples,
+             s->render.samples ? "forced" : "planner", f->plan.x.nyquist, f->plan.y.nyquist,
+             f->plan.undersampled ? " UNDER-SAMPLED" : "", f->plan.beyond_paraxial ? " beyond paraxial range" : "",
+             f->ms_total);
+done:
+    optics_free(&o);
+    eng_gbuffer_destroy(gb);
+    eng_raster_destroy(ras);
+    for (int i = 0; i < s->nmeshes; i++) eng_mesh_destroy(meshes[i]);
+    return r;
+}
+
+eng_result eng_frame_write_pfm(const eng_frame *f, const char *path, eng_error *err)
+{
+    eng_imagef *img;
+    int ch = f->nl == 1 ? 1 : 3;
+    eng_result r = eng_imagef_create(f->w, f->h, ch, &img, err);
+    if (r) return r;
+    for (int j = 0; j < f->h; j++)
+        for (int i = 0; i < f->w; i++) {
+            size_t k = (size_t)j * f->w + i;
+            float *px = img->pixels + (size_t)j * img->stride + (size_t)ch * i;
+            if (ch == 1) px[0] = f->irr[k];
+            else for (int c = 0; c < 3; c++) px[c] = f->rgb[3 * k + c];
+        }
+    r = eng_imagef_write_pfm(img, path, err);
+    eng_imagef_destroy(img);
+    return r;
+}

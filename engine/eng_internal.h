@@ -1,0 +1,66 @@
+/* eng_internal.h - what the engine's translation units share; not installed. */
+#ifndef ENG_INTERNAL_H
+#define ENG_INTERNAL_H
+
+#include "eng.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stddef.h>
+
+/* M_PI is not ISO C and -std=c11 hides it. */
+#define ENG_PI 3.14159265358979323846
+
+/* Fills err (if not NULL) and returns code, so callers can `return eng_fail(...)`. */
+eng_result eng_fail(eng_error *err, eng_result code, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+
+/* Grows *p to hold at least `need` elements of `size` bytes (capacity doubling).
+ * Returns 0 on overflow or out of memory, leaving *p and *cap untouched. */
+int eng_grow(void **p, size_t *cap, size_t need, size_t size);
+
+/* Writes through a temporary file beside `path`, renamed over it on success. */
+typedef struct eng_tmpfile {
+    char *tmp;      /* temporary name (malloc'd) */
+    void *fp;       /* FILE * */
+} eng_tmpfile;
+eng_result eng_tmpfile_open(eng_tmpfile *t, const char *path, eng_error *err);
+/* Closes and renames when ok, else closes and removes; returns the outcome. */
+eng_result eng_tmpfile_close(eng_tmpfile *t, const char *path, int ok, eng_error *err);
+
+static inline double eng_dot3(const double a[3], const double b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static inline void eng_cross3(const double a[3], const double b[3], double dest[3])
+{
+    double x = a[1] * b[2] - a[2] * b[1];
+    double y = a[2] * b[0] - a[0] * b[2];
+    double z = a[0] * b[1] - a[1] * b[0];
+    dest[0] = x; dest[1] = y; dest[2] = z;
+}
+
+static inline void eng_sub3(const double a[3], const double b[3], double dest[3])
+{
+    dest[0] = a[0] - b[0]; dest[1] = a[1] - b[1]; dest[2] = a[2] - b[2];
+}
+
+/* Returns the length before normalising; leaves dest zero for a zero vector. */
+static inline double eng_normalize3(const double a[3], double dest[3])
+{
+    double l = sqrt(eng_dot3(a, a));
+    double s = l > 0 ? 1.0 / l : 0.0;
+    dest[0] = a[0] * s; dest[1] = a[1] * s; dest[2] = a[2] * s;
+    return l;
+}
+
+static inline int eng_finite3(const double a[3])
+{
+    return isfinite(a[0]) && isfinite(a[1]) && isfinite(a[2]);
+}
+
+#endif

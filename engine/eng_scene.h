@@ -1,0 +1,156 @@
+/* eng_scene.h - scenes and frames: what is in a scene (meshes, camera,
+ * lights, the diffracting occluder and its source, wavelengths, render
+ * settings), the paper's six built-in scenes, scene files (JSON), and the
+ * frame that shades a G-buffer with the ALF gather and resolves it to an
+ * image.
+ *
+ * Manual
+ * ------
+ * A scene is plain data (eng_scene) built by eng_scene_builtin() or
+ * eng_scene_load(); meshes are described, not made, so a scene can be
+ * copied, overridden and re-animated freely. eng_frame_render() turns a scene
+ * into images: G-buffer pass (eng.h's rasteriser), a shadow map from the
+ * occluder's centre, one OpenMP pass over tiles that shades each visible
+ * pixel with direct diffuse light plus the ALF irradiance per wavelength,
+ * then the resolve (spectrum to linear sRGB, exposure or log tone map, sRGB
+ * curve).
+ *
+ * Units: scene structs hold SI metres and radians like eng.h and alf.h; scene
+ * files and command lines take millimetres, nanometres and degrees.
+ *
+ * Raw output: eng_frame.irr holds, per pixel and wavelength, the ALF
+ * irradiance at the surface point as physics.md defines it (relative to the
+ * illumination at the occluder, before the surface's n . d and albedo), as
+ * point samples at pixel centres: for the planar-screen scenes this is what
+ * compares with Fourier optics pixel by pixel.
+ *
+ * Errors: eng_result and eng_error from eng.h; scene file errors name the
+ * file, line and key. Threading: a frame renders with OpenMP inside; scenes
+ * and frames are used by one thread at a time. Output is byte-identical for
+ * any OMP_NUM_THREADS.
+ */
+#ifndef ENG_SCENE_H
+#define ENG_SCENE_H
+
+#include "alf.h"
+#include "eng.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define ENG_SCENE_MAX_MESHES 16
+#define ENG_SCENE_MAX_LIGHTS 16
+
+typedef enum eng_mesh_kind { ENG_MESH_PLANE = 0, ENG_MESH_BOX, ENG_MESH_ROOM, ENG_MESH_WAVY, ENG_MESH_OBJ } eng_mesh_kind;
+
+typedef struct eng_mesh_spec {
+    eng_mesh_kind kind;
+    eng_plane_desc plane;   /* PLANE */
+    eng_box_desc box;       /* BOX, ROOM (inward set by the kind) */
+    eng_wavy_desc wavy;     /* WAVY, animated by the frame's time */
+    char obj_path[256];     /* OBJ */
+    double obj_scale;       /* OBJ: metres per file unit; 0: 1 */
+    double obj_offset[3];   /* OBJ: translation, m */
+    float albedo[3];
+} eng_mesh_spec;
+
+/* A diffuse point light (not diffracted): irradiance `power / r^2` times n.l. */
+typedef struct eng_light {
+    double pos[3];
+    double power[3];        /* linear rgb, W/sr-like units: irradiance 1 at 1 m */
+    int visible;            /* FABRIC: drawn as a bright point seen through the curtain */
+} eng_light;
+
+/* How the ALF irradiance reaches pixels. */
+typedef enum eng_shading {
+    ENG_SHADE_SURFACE = 0,  /* gather at each visible surface point (young, aperture, box, wavy) */
+    ENG_SHADE_LENS_EDGE,    /* lens: a step edge imaged through the lens PSF (planar sensor) */
+    ENG_SHADE_FABRIC        /* fabric: the curtain's far-field pattern around each visible light */
+} eng_shading;
+
+typedef enum eng_tonemap { ENG_TONE_EXPOSURE = 0, ENG_TONE_LOG } eng_tonemap;
+
+typedef struct eng_render_settings {
+    int w, h;
+    alf_method method;
+    int samples;            /* per axis; 0: the planner */
+    double tol;             /* planner tolerance; 0: 1e-4 */
+    double exposure;        /* multiplies linear rgb before the sRGB curve */
+    eng_tonemap tonemap;
+    double log_range;       /* ENG_TONE_LOG: decades shown below the frame's peak; 0: 4 */
+    int tile;               /* 0: 64 */
+} eng_render_settings;
+
+typedef struct eng_scene {
+    char name[64];
+    eng_camera camera;
+    int planar_screen;      /* head-on screen: pixel centres map to screen X, Y exactly */
+    double screen[2];       /* planar screen's size, m */
+    int nmeshes;
+    eng_mesh_spec meshes[ENG_SCENE_MAX_MESHES];
+    int nlights;
+    eng_light lights[ENG_SCENE_MAX_LIGHTS];
+    double ambient[3];      /* diffuse room light: irradiance reaching every surface */
+    int has_occluder;
+    alf_occluder occluder;
+    alf_source source;
+    double source_scale;    /* the diffracted light's irradiance at the occluder */
+    alf_spectrum spectrum;
+    eng_shading shading;
+    double focal;           /* LENS_EDGE: focal length, m; sensor pixel pitch below */
+    double pixel_pitch;     /* LENS_EDGE, FABRIC: m per pixel on the sensor */
+    double time;            /* s, animation time */
+    int shadows;            /* shadow map from the occluder's centre */
+    eng_render_settings render;
+} eng_scene;
+
+/* The built-in scenes' names, NULL-terminated. */
+extern const char *const eng_scene_names[];
+
+/* Named overrides of a built-in scene (NAN or 0 fields: keep the scene's).
+ * Millimetres, nanometres, degrees, as on the command line. */
+typedef struct eng_scene_overrides {
+    double slit_width_mm, separation_mm, distance_mm, wavelength_nm, screen_mm;
+    double width_mm;        /* aperture width */
+    double fnumber;         /* lens */
+    double pitch_mm, duty;  /* fabric */
+    double light_deg[2];    /* box: the distant source's direction, polar and azimuth */
+    double time;            /* wavy */
+    int white;              /* 1: white light */
+    int wavelengths;        /* count for white light; 0: 7 */
+    int have_light, have_time;
+} eng_scene_overrides;
+
+void eng_scene_overrides_init(eng_scene_overrides *o);
+
+/* Fills *s with built-in scene `name` with overrides applied (o may be NULL). */
+eng_result eng_scene_builtin(const char *name, const eng_scene_overrides *o, eng_scene *s, eng_error *err);
+/* Reads a scene file (documented in assets/scenes/README.md). */
+eng_result eng_scene_load(const char *path, eng_scene *s, eng_error *err);
+/* Checks every field of a scene (called by the two above and by render). */
+eng_result eng_scene_check(const eng_scene *s, eng_error *err);
+
+/* ----------------------------------------------------------------- frames */
+
+typedef struct eng_frame {
+    int w, h, nl;           /* pixels, wavelengths */
+    float *irr;             /* w h nl: ALF irradiance (raw, see manual); 0 where no diffracted light */
+    float *rgb;             /* w h 3: linear sRGB radiance before tone mapping */
+    eng_image *png;         /* w h 3: tone-mapped, sRGB-encoded */
+    alf_plan plan;          /* the first wavelength's plan */
+    char summary[512];      /* one line: time, samples and why, wavelengths */
+    double ms_gbuffer, ms_shade, ms_total;
+} eng_frame;
+
+eng_result eng_frame_create(int w, int h, int nl, eng_frame **out, eng_error *err);
+void eng_frame_destroy(eng_frame *f);
+/* Renders scene s at its render settings into f (f's size must match). */
+eng_result eng_frame_render(const eng_scene *s, eng_frame *f, eng_error *err);
+/* Raw PFM: 'Pf' of the irradiance for one wavelength, else 'PF' linear sRGB. */
+eng_result eng_frame_write_pfm(const eng_frame *f, const char *path, eng_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
