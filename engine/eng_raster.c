@@ -47,6 +47,7 @@ typedef struct vtx {
 typedef struct tri {
     int64_t a[3], b[3], c[3];   /* edge k: a x + b y + c >= 0 inside, at fixed-point x, y */
     int32_t x0, y0, x1, y1;     /* pixels whose centres can be inside; half-open, on screen */
+    int32_t tx0, ty0, tx1, ty1; /* tiles those pixels touch, inclusive (divided once, here) */
     double ox, oy;              /* unsnapped vertex 0, pixels: origin of the planes below */
     double z0, zx, zy;          /* ndc depth */
     double l1x, l1y, l2x, l2y;  /* screen-space barycentrics of vertices 1 and 2 */
@@ -297,6 +298,9 @@ static int tri_setup(eng_raster *r, uint32_t i0, uint32_t i1, uint32_t i2, int32
     }
     T->x0 = (int32_t)bx0; T->x1 = (int32_t)bx1;
     T->y0 = (int32_t)by0; T->y1 = (int32_t)by1;
+    int S = r->grid.size;
+    T->tx0 = T->x0 / S; T->tx1 = (T->x1 - 1) / S;
+    T->ty0 = T->y0 / S; T->ty1 = (T->y1 - 1) / S;
     T->ox = v[0]->sx;
     T->oy = v[0]->sy;
     double e1x = v[1]->sx - v[0]->sx, e1y = v[1]->sy - v[0]->sy;
@@ -458,8 +462,8 @@ static eng_result raster_prepare(eng_raster *r, eng_error *err)
         memset(r->bin_start, 0, sizeof *r->bin_start * ((size_t)count + 1));
         for (size_t i = 0; i < r->nt; i++) {
             const tri *T = &r->t[i];
-            for (int ty = T->y0 / S; ty <= (T->y1 - 1) / S; ty++)
-                for (int tx = T->x0 / S; tx <= (T->x1 - 1) / S; tx++)
+            for (int ty = T->ty0; ty <= T->ty1; ty++)
+                for (int tx = T->tx0; tx <= T->tx1; tx++)
                     r->bin_start[ty * nx + tx + 1]++;
         }
         for (int k = 0; k < count; k++)
@@ -470,8 +474,8 @@ static eng_result raster_prepare(eng_raster *r, eng_error *err)
         memcpy(r->bin_fill, r->bin_start, sizeof *r->bin_fill * (size_t)count);
         for (size_t i = 0; i < r->nt; i++) {
             const tri *T = &r->t[i];
-            for (int ty = T->y0 / S; ty <= (T->y1 - 1) / S; ty++)
-                for (int tx = T->x0 / S; tx <= (T->x1 - 1) / S; tx++)
+            for (int ty = T->ty0; ty <= T->ty1; ty++)
+                for (int tx = T->tx0; tx <= T->tx1; tx++)
                     r->bin[r->bin_fill[ty * nx + tx]++] = (uint32_t)i;
         }
         r->stats.bin_entries = (long)total;
