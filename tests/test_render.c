@@ -199,7 +199,14 @@ static int exists(const char *p)
 
 static void cli(void)
 {
+    FILE *j = fopen("build/test_render_bad.json", "w");
+    if (j) {
+        fputs("{\n  \"name\": \"bad\",\n  \"colour\": 3\n}\n", j);
+        fclose(j);
+    }
     const char *bad[] = {
+        "build/alf-render build/test_render_bad.json -o build/cli.png",
+        "build/alf-render assets/scenes/young.json --slit-width 0.1 -o build/cli.png",
         "build/alf-render nosuch -o build/cli.png",
         "build/alf-render young --res 0x10 -o build/cli.png",
         "build/alf-render young --res 12 -o build/cli.png",
@@ -230,6 +237,9 @@ static void cli(void)
     remove("build/cli.png");
     int rc = run("build/alf-render aperture --res 32x32 -o build/cli.png --pfm build/cli.pfm");
     check_true("alf-render writes PNG and PFM", rc == 0 && exists("build/cli.png") && exists("build/cli.pfm"), "status 0, both files");
+    remove("build/cli.png");
+    rc = run("build/alf-render assets/scenes/young.json --res 32x32 -o build/cli.png");
+    check_true("alf-render renders a scene file", rc == 0 && exists("build/cli.png"), "assets/scenes/young.json");
 }
 
 int main(int argc, char **argv)
