@@ -76,7 +76,7 @@ typedef struct eng_render_settings {
     alf_method method;
     int samples;            /* per axis; 0: the planner */
     double tol;             /* planner tolerance; 0: 1e-4 */
-    double exposure;        /* multiplies linear rgb before the sRGB curve */
+    double exposure;        /* multiplies linear rgb before the sRGB curve; 0: auto, 1/peak */
     eng_tonemap tonemap;
     double log_range;       /* ENG_TONE_LOG: decades shown below the frame's peak; 0: 4 */
     int tile;               /* 0: 64 */

@@ -77,31 +77,19 @@ static void scan_record(sf_scan *s, int line, int col)
     f->pos[f->npos++] = (sf_pos){ p, line, col };
 }
 
-/* Appends to the path; returns the old length to truncate back to. A path
- * too long to hold records nothing below it (messages use the parent). */
-static size_t scan_push(sf_scan *s, const char *key, size_t idx, int *over)
+/* A string token. With key set, its text (simple escapes undone) is appended
+ * to the path as ".key"; a key using \u escapes then just is not found, and
+ * messages use its parent. A path too long to hold records nothing below it. */
+static int scan_string(sf_scan *s, int key, int *over)
 {
-    size_t l = strlen(s->path);
-    int w = key ? snprintf(s->path + l, SF_PATH - l, "%s%s", l ? "." : "", key)
-                : snprintf(s->path + l, SF_PATH - l, "[%zu]", idx);
-    *over = w < 0 || (size_t)w >= SF_PATH - l;
-    s->deep += *over;
-    return l;
-}
-
-static void scan_pop(sf_scan *s, size_t l, int over)
-{
-    s->path[l] = 0;
-    s->deep -= over;
-}
-
-/* A string token; key (if not NULL) gets its text with simple escapes undone
- * (a key using \u escapes just is not found, and messages use its parent). */
-static int scan_string(sf_scan *s, char *key, size_t cap)
-{
-    size_t k = 0;
+    size_t l = strlen(s->path), k = l;
+    *over = 0;
     if (s->i >= s->n || s->t[s->i] != '"') return 0;
     scan_adv(s);
+    if (key && l) {
+        if (k + 1 < SF_PATH) s->path[k++] = '.';
+        else *over = 1;
+    }
     while (s->i < s->n && s->t[s->i] != '"') {
         char c = s->t[s->i];
         if (c == '\\' && s->i + 1 < s->n) {
@@ -110,29 +98,37 @@ static int scan_string(sf_scan *s, char *key, size_t cap)
             if (c == 'n') c = '\n';
             else if (c == 't') c = '\t';
         }
-        if (key && k + 1 < cap) key[k++] = c;
+        if (key) {
+            if (k + 1 < SF_PATH) s->path[k++] = c;
+            else *over = 1;
+        }
         scan_adv(s);
     }
-    if (key) key[k] = 0;
+    s->path[k] = 0;
+    s->deep += *over;
     if (s->i >= s->n) return 0;
     scan_adv(s);
     return 1;
+}
+
+static void scan_pop(sf_scan *s, size_t l, int over)
+{
+    s->path[l] = 0;
+    s->deep -= over;
 }
 
 static int scan_value(sf_scan *s, int depth);
 
 static int scan_object(sf_scan *s, int depth)
 {
-    char key[SF_PATH];
     scan_adv(s);  /* { */
     scan_ws(s);
     if (s->i < s->n && s->t[s->i] == '}') { scan_adv(s); return 1; }
     for (;;) {
         scan_ws(s);
-        int line = s->line, col = s->col;
-        if (!scan_string(s, key, sizeof key)) return 0;
-        int over;
-        size_t l = scan_push(s, key, 0, &over);
+        int line = s->line, col = s->col, over;
+        size_t l = strlen(s->path);
+        if (!scan_string(s, 1, &over)) return 0;
         scan_record(s, line, col);
         scan_ws(s);
         int ok = s->i < s->n && s->t[s->i] == ':';
@@ -157,8 +153,10 @@ static int scan_array(sf_scan *s, int depth)
     if (s->i < s->n && s->t[s->i] == ']') { scan_adv(s); return 1; }
     for (size_t idx = 0;; idx++) {
         scan_ws(s);
-        int over;
-        size_t l = scan_push(s, NULL, idx, &over);
+        size_t l = strlen(s->path);
+        int w = snprintf(s->path + l, SF_PATH - l, "[%zu]", idx);
+        int over = w < 0 || (size_t)w >= SF_PATH - l;
+        s->deep += over;
         scan_record(s, s->line, s->col);
         int ok = scan_value(s, depth + 1);
         scan_pop(s, l, over);
@@ -178,7 +176,8 @@ static int scan_value(sf_scan *s, int depth)
     char c = s->t[s->i];
     if (c == '{') return scan_object(s, depth);
     if (c == '[') return scan_array(s, depth);
-    if (c == '"') return scan_string(s, NULL, 0);
+    int over;
+    if (c == '"') return scan_string(s, 0, &over);
     /* number or literal */
     while (s->i < s->n && !strchr(",]}: \t\r\n", s->t[s->i]) && s->t[s->i]) scan_adv(s);
     return 1;
