@@ -23,6 +23,8 @@ PROGS    = $(B)/alf-probe $(B)/alf-render $(B)/alf-view $(B)/alf-bench
 PROGS   := $(filter $(patsubst demos/%.c,$(B)/%,$(wildcard demos/alf-*.c)),$(PROGS))
 
 .PHONY: all deps run demo test validate sanitize golden-update clean
+# Keep objects: they are not intermediates to delete after linking.
+.SECONDARY:
 all: $(B)/.deps $(B)/libalf.a $(B)/libeng.a $(PROGS) $(TESTS)
 
 deps: $(B)/.deps
