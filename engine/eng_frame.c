@@ -1,9 +1,9 @@
 /* eng_frame.c - one frame: meshes, G-buffer, shadow map, the ALF shading
  * pass over tiles, resolve to an image (architecture.md steps 1-6, 8, 9). */
 #include "eng_scene.h"
+#include "eng_internal.h"
 #include <math.h>
 #include <omp.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -12,35 +12,23 @@
 #define M_PI 3.14159265358979323846
 #endif
 
-static eng_result fail(eng_error *err, eng_result code, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
-static eng_result fail(eng_error *err, eng_result code, const char *fmt, ...)
-{
-    if (err) {
-        va_list ap;
-        err->code = code;
-        va_start(ap, fmt);
-        vsnprintf(err->msg, sizeof err->msg, fmt, ap);
-        va_end(ap);
-    }
-    return code;
-}
 
 eng_result eng_frame_create(int w, int h, int nl, eng_frame **out, eng_error *err)
 {
     *out = NULL;
     if (w < 1 || h < 1 || w > ENG_MAX_DIM || h > ENG_MAX_DIM)
-        return fail(err, ENG_ERR_PARAM, "frame size %dx%d is outside 1..%d", w, h, ENG_MAX_DIM);
+        return eng_fail(err, ENG_ERR_PARAM, "frame size %dx%d is outside 1..%d", w, h, ENG_MAX_DIM);
     if (nl < 1 || nl > ALF_MAX_WAVELENGTHS)
-        return fail(err, ENG_ERR_PARAM, "frame wavelengths %d outside 1..%d", nl, ALF_MAX_WAVELENGTHS);
+        return eng_fail(err, ENG_ERR_PARAM, "frame wavelengths %d outside 1..%d", nl, ALF_MAX_WAVELENGTHS);
     eng_frame *f = calloc(1, sizeof *f);
-    if (!f) return fail(err, ENG_ERR_ALLOC, "frame: out of memory");
+    if (!f) return eng_fail(err, ENG_ERR_ALLOC, "frame: out of memory");
     f->w = w, f->h = h, f->nl = nl;
     f->irr = calloc((size_t)w * h * nl, sizeof *f->irr);
     f->rgb = calloc((size_t)w * h * 3, sizeof *f->rgb);
     eng_result r = eng_image_create(w, h, 3, &f->png, err);
     if (r || !f->irr || !f->rgb) {
         eng_frame_destroy(f);
-        return r ? r : fail(err, ENG_ERR_ALLOC, "frame: out of memory for %dx%d x %d", w, h, nl);
+        return r ? r : eng_fail(err, ENG_ERR_ALLOC, "frame: out of memory for %dx%d x %d", w, h, nl);
     }
     *out = f;
     return ENG_OK;
@@ -76,7 +64,7 @@ static eng_result make_mesh(const eng_mesh_spec *m, double t, int id, eng_mesh *
             for (int k = 0; k < 3; k++) (*out)->pos[3 * i + k] = (*out)->pos[3 * i + k] * sc + m->obj_offset[k];
         break;
     }
-    default: return fail(err, ENG_ERR_PARAM, "mesh kind %d is unknown", (int)m->kind);
+    default: return eng_fail(err, ENG_ERR_PARAM, "mesh kind %d is unknown", (int)m->kind);
     }
     if (r) return r;
     for (int c = 0; c < 3; c++) (*out)->albedo[c] = m->albedo[c];
@@ -122,7 +110,7 @@ static eng_result beam(const eng_scene *s, optics *o, eng_error *err)
         alf_transformer *t;
         alf_error ae;
         if (alf_transformer_create(k ? &s->occluder.y : &s->occluder.x, lmax, &t, &ae))
-            return fail(err, ENG_ERR_PARAM, "occluder: %s", ae.msg);
+            return eng_fail(err, ENG_ERR_PARAM, "occluder: %s", ae.msg);
         double feat = alf_transformer_feature(t), span = alf_transformer_span(t);
         o->half[k] = 0.5 * span;
         o->spread[k] = feat > 0 ? 10 * lmax / feat : 4.0;
@@ -175,7 +163,7 @@ static eng_result optics_make(const eng_scene *s, const eng_gbuffer *gb, const e
     alf_gather_desc pd = d;
     pd.method = ALF_METHOD_SEPARABLE;
     pd.samples = 1;
-    if (alf_gather_create(&pd, &probe, &ae)) return fail(err, ENG_ERR_PARAM, "%s: %s", s->name, ae.msg);
+    if (alf_gather_create(&pd, &probe, &ae)) return eng_fail(err, ENG_ERR_PARAM, "%s: %s", s->name, ae.msg);
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     long count = 0;
     for (long k = 0; k < (long)gb->w * gb->h; k++) {
@@ -196,7 +184,7 @@ static eng_result optics_make(const eng_scene *s, const eng_gbuffer *gb, const e
         if (alf_gather_create(&d, &o->g[l], &ae)) {
             o->nl = l;
             optics_free(o);
-            return fail(err, ENG_ERR_PARAM, "%s at %.1f nm: %s", s->name, d.lambda * 1e9, ae.msg);
+            return eng_fail(err, ENG_ERR_PARAM, "%s at %.1f nm: %s", s->name, d.lambda * 1e9, ae.msg);
         }
     }
     if (s->shadows) {
@@ -242,12 +230,12 @@ static eng_result lens_edge(const eng_scene *s, eng_frame *f, eng_error *err)
         d.receivers.lo[2] = d.receivers.hi[2] = s->focal;
         alf_gather *g;
         alf_error ae;
-        if (alf_gather_create(&d, &g, &ae)) return fail(err, ENG_ERR_PARAM, "%s: %s", s->name, ae.msg);
+        if (alf_gather_create(&d, &g, &ae)) return eng_fail(err, ENG_ERR_PARAM, "%s: %s", s->name, ae.msg);
         if (l == 0) f->plan = *alf_gather_plan(g);
         double *cum = malloc(sizeof *cum * (size_t)n), *lsf = malloc(sizeof *lsf * (size_t)n);
         if (!cum || !lsf) {
             free(cum), free(lsf), alf_gather_destroy(g);
-            return fail(err, ENG_ERR_ALLOC, "lens: out of memory");
+            return eng_fail(err, ENG_ERR_ALLOC, "lens: out of memory");
         }
 #pragma omp parallel for schedule(static)
         for (int i = 0; i < n; i++) lsf[i] = alf_gather_axis(g, 0, -R + i * h, s->focal);
@@ -292,7 +280,7 @@ static eng_result fabric(const eng_scene *s, const eng_gbuffer *gb, eng_frame *f
     double *fx = calloc(per * (size_t)w, sizeof *fx), *fy = calloc(per * (size_t)h, sizeof *fy);
     if (!fx || !fy) {
         free(fx), free(fy);
-        return fail(err, ENG_ERR_ALLOC, "fabric: out of memory");
+        return eng_fail(err, ENG_ERR_ALLOC, "fabric: out of memory");
     }
     for (int l = 0; l < nl; l++) {
         double lam = s->spectrum.lambda[l], Z = 100 * W * W / lam;
@@ -315,7 +303,7 @@ static eng_result fabric(const eng_scene *s, const eng_gbuffer *gb, eng_frame *f
         alf_error ae;
         if (alf_gather_create(&d, &g, &ae)) {
             free(fx), free(fy);
-            return fail(err, ENG_ERR_PARAM, "%s: %s", s->name, ae.msg);
+            return eng_fail(err, ENG_ERR_PARAM, "%s: %s", s->name, ae.msg);
         }
         if (l == 0) f->plan = *alf_gather_plan(g);
         for (int L = 0; L < nL; L++) {
@@ -450,7 +438,7 @@ eng_result eng_frame_render(const eng_scene *s, eng_frame *f, eng_error *err)
     double t0 = omp_get_wtime();
     if ((r = eng_scene_check(s, err))) return r;
     if (f->w != s->render.w || f->h != s->render.h || f->nl != s->spectrum.n)
-        return fail(err, ENG_ERR_PARAM, "frame %dx%d x %d does not match the scene's %dx%d x %d", f->w, f->h, f->nl,
+        return eng_fail(err, ENG_ERR_PARAM, "frame %dx%d x %d does not match the scene's %dx%d x %d", f->w, f->h, f->nl,
                     s->render.w, s->render.h, s->spectrum.n);
     memset(f->irr, 0, sizeof *f->irr * (size_t)f->w * f->h * f->nl);
     memset(&f->plan, 0, sizeof f->plan);

@@ -1,6 +1,7 @@
 /* eng_scene.c - the paper's six scenes (physics.md section 8) as plain data,
  * their command-line overrides, and the checks every scene passes. */
 #include "eng_scene.h"
+#include "eng_internal.h"
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -12,19 +13,6 @@
 
 const char *const eng_scene_names[] = {"young", "aperture", "box", "wavy", "lens", "fabric", NULL};
 
-static eng_result fail(eng_error *err, eng_result code, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
-#include <stdarg.h>
-static eng_result fail(eng_error *err, eng_result code, const char *fmt, ...)
-{
-    if (err) {
-        va_list ap;
-        err->code = code;
-        va_start(ap, fmt);
-        vsnprintf(err->msg, sizeof err->msg, fmt, ap);
-        va_end(ap);
-    }
-    return code;
-}
 
 void eng_scene_overrides_init(eng_scene_overrides *o)
 {
@@ -77,7 +65,7 @@ static eng_result spectrum(eng_scene *s, const eng_scene_overrides *o, double mo
     int n = white ? (o->wavelengths > 0 ? o->wavelengths : 7) : 1;
     double nm = o ? pick(o->wavelength_nm, mono_nm) : mono_nm;
     if (alf_spectrum_make(&s->spectrum, n, white ? 380.0 : nm, 780.0, &ae))
-        return fail(err, ENG_ERR_PARAM, "%s: %s", s->name, ae.msg);
+        return eng_fail(err, ENG_ERR_PARAM, "%s: %s", s->name, ae.msg);
     return ENG_OK;
 }
 
@@ -240,7 +228,7 @@ eng_result eng_scene_builtin(const char *name, const eng_scene_overrides *ov, en
         eng_scene_overrides_init(&none);
         ov = &none;
     }
-    if (!name) return fail(err, ENG_ERR_PARAM, "scene name is NULL");
+    if (!name) return eng_fail(err, ENG_ERR_PARAM, "scene name is NULL");
     eng_result r;
     defaults(s, name);
     if (!strcmp(name, "young")) r = young(s, ov, err);
@@ -249,7 +237,7 @@ eng_result eng_scene_builtin(const char *name, const eng_scene_overrides *ov, en
     else if (!strcmp(name, "wavy")) r = wavy(s, ov, err);
     else if (!strcmp(name, "lens")) r = lens(s, ov, err);
     else if (!strcmp(name, "fabric")) r = fabric(s, ov, err);
-    else return fail(err, ENG_ERR_PARAM, "unknown scene '%s' (young, aperture, box, wavy, lens, fabric)", name);
+    else return eng_fail(err, ENG_ERR_PARAM, "unknown scene '%s' (young, aperture, box, wavy, lens, fabric)", name);
     if (r) return r;
     return eng_scene_check(s, err);
 }
@@ -257,7 +245,7 @@ eng_result eng_scene_builtin(const char *name, const eng_scene_overrides *ov, en
 static eng_result finite3(eng_error *err, const char *scene, const char *what, const double v[3])
 {
     for (int i = 0; i < 3; i++)
-        if (!isfinite(v[i])) return fail(err, ENG_ERR_PARAM, "%s: %s[%d] = %g is not finite", scene, what, i, v[i]);
+        if (!isfinite(v[i])) return eng_fail(err, ENG_ERR_PARAM, "%s: %s[%d] = %g is not finite", scene, what, i, v[i]);
     return ENG_OK;
 }
 
@@ -267,47 +255,47 @@ eng_result eng_scene_check(const eng_scene *s, eng_error *err)
     const char *n = s->name;
     const eng_render_settings *rs = &s->render;
     if (rs->w < 1 || rs->w > ENG_MAX_DIM || rs->h < 1 || rs->h > ENG_MAX_DIM)
-        return fail(err, ENG_ERR_PARAM, "%s: resolution %dx%d is outside 1..%d", n, rs->w, rs->h, ENG_MAX_DIM);
+        return eng_fail(err, ENG_ERR_PARAM, "%s: resolution %dx%d is outside 1..%d", n, rs->w, rs->h, ENG_MAX_DIM);
     if (rs->method < ALF_METHOD_BRUTE || rs->method > ALF_METHOD_TABLE)
-        return fail(err, ENG_ERR_PARAM, "%s: gather method %d is unknown", n, (int)rs->method);
-    if (rs->samples < 0) return fail(err, ENG_ERR_PARAM, "%s: samples = %d must be >= 0 (0: auto)", n, rs->samples);
+        return eng_fail(err, ENG_ERR_PARAM, "%s: gather method %d is unknown", n, (int)rs->method);
+    if (rs->samples < 0) return eng_fail(err, ENG_ERR_PARAM, "%s: samples = %d must be >= 0 (0: auto)", n, rs->samples);
     if (!isfinite(rs->tol) || rs->tol < 0 || rs->tol >= 1)
-        return fail(err, ENG_ERR_PARAM, "%s: tolerance = %g must be in [0, 1)", n, rs->tol);
+        return eng_fail(err, ENG_ERR_PARAM, "%s: tolerance = %g must be in [0, 1)", n, rs->tol);
     if (!isfinite(rs->exposure) || rs->exposure < 0)
-        return fail(err, ENG_ERR_PARAM, "%s: exposure = %g must be >= 0 (0: auto)", n, rs->exposure);
+        return eng_fail(err, ENG_ERR_PARAM, "%s: exposure = %g must be >= 0 (0: auto)", n, rs->exposure);
     if (!isfinite(rs->log_range) || rs->log_range < 0 || rs->log_range > 20)
-        return fail(err, ENG_ERR_PARAM, "%s: log range = %g decades must be in [0, 20]", n, rs->log_range);
+        return eng_fail(err, ENG_ERR_PARAM, "%s: log range = %g decades must be in [0, 20]", n, rs->log_range);
     if (rs->tile != 0 && (rs->tile < 8 || rs->tile > 256))
-        return fail(err, ENG_ERR_PARAM, "%s: tile = %d must be 0 or in 8..256", n, rs->tile);
+        return eng_fail(err, ENG_ERR_PARAM, "%s: tile = %d must be 0 or in 8..256", n, rs->tile);
     if ((r = eng_camera_check(&s->camera, err))) return r;
     if (s->nmeshes < 0 || s->nmeshes > ENG_SCENE_MAX_MESHES)
-        return fail(err, ENG_ERR_PARAM, "%s: %d meshes, at most %d", n, s->nmeshes, ENG_SCENE_MAX_MESHES);
+        return eng_fail(err, ENG_ERR_PARAM, "%s: %d meshes, at most %d", n, s->nmeshes, ENG_SCENE_MAX_MESHES);
     if (s->nlights < 0 || s->nlights > ENG_SCENE_MAX_LIGHTS)
-        return fail(err, ENG_ERR_PARAM, "%s: %d lights, at most %d", n, s->nlights, ENG_SCENE_MAX_LIGHTS);
+        return eng_fail(err, ENG_ERR_PARAM, "%s: %d lights, at most %d", n, s->nlights, ENG_SCENE_MAX_LIGHTS);
     for (int i = 0; i < s->nlights; i++) {
         if ((r = finite3(err, n, "light position", s->lights[i].pos))) return r;
         for (int c = 0; c < 3; c++)
             if (!isfinite(s->lights[i].power[c]) || s->lights[i].power[c] < 0)
-                return fail(err, ENG_ERR_PARAM, "%s: light %d power = %g must be >= 0", n, i, s->lights[i].power[c]);
+                return eng_fail(err, ENG_ERR_PARAM, "%s: light %d power = %g must be >= 0", n, i, s->lights[i].power[c]);
     }
     for (int c = 0; c < 3; c++)
         if (!isfinite(s->ambient[c]) || s->ambient[c] < 0)
-            return fail(err, ENG_ERR_PARAM, "%s: ambient = %g must be >= 0", n, s->ambient[c]);
+            return eng_fail(err, ENG_ERR_PARAM, "%s: ambient = %g must be >= 0", n, s->ambient[c]);
     if (s->spectrum.n < 1 || s->spectrum.n > ALF_MAX_WAVELENGTHS)
-        return fail(err, ENG_ERR_PARAM, "%s: %d wavelengths, must be 1..%d", n, s->spectrum.n, ALF_MAX_WAVELENGTHS);
+        return eng_fail(err, ENG_ERR_PARAM, "%s: %d wavelengths, must be 1..%d", n, s->spectrum.n, ALF_MAX_WAVELENGTHS);
     for (int i = 0; i < s->spectrum.n; i++)
         if (!(s->spectrum.lambda[i] > 0) || !isfinite(s->spectrum.lambda[i]))
-            return fail(err, ENG_ERR_PARAM, "%s: wavelength %g m must be > 0", n, s->spectrum.lambda[i]);
-    if (!isfinite(s->time)) return fail(err, ENG_ERR_PARAM, "%s: time = %g is not finite", n, s->time);
+            return eng_fail(err, ENG_ERR_PARAM, "%s: wavelength %g m must be > 0", n, s->spectrum.lambda[i]);
+    if (!isfinite(s->time)) return eng_fail(err, ENG_ERR_PARAM, "%s: time = %g is not finite", n, s->time);
     if (!isfinite(s->source_scale) || s->source_scale < 0)
-        return fail(err, ENG_ERR_PARAM, "%s: source scale = %g must be >= 0", n, s->source_scale);
+        return eng_fail(err, ENG_ERR_PARAM, "%s: source scale = %g must be >= 0", n, s->source_scale);
     if (s->has_occluder) {
         /* The optics library checks the occluder in full: build one transformer per axis. */
         for (int k = 0; k < 2; k++) {
             alf_transformer *t;
             alf_error ae;
             if (alf_transformer_create(k ? &s->occluder.y : &s->occluder.x, s->spectrum.lambda[0], &t, &ae))
-                return fail(err, ENG_ERR_PARAM, "%s: occluder %s axis: %s", n, k ? "y" : "x", ae.msg);
+                return eng_fail(err, ENG_ERR_PARAM, "%s: occluder %s axis: %s", n, k ? "y" : "x", ae.msg);
             alf_transformer_destroy(t);
         }
         if ((r = finite3(err, n, "occluder origin", s->occluder.origin))) return r;
@@ -315,8 +303,8 @@ eng_result eng_scene_check(const eng_scene *s, eng_error *err)
         if ((r = finite3(err, n, "source direction", s->source.dir))) return r;
     }
     if (s->shading == ENG_SHADE_LENS_EDGE && !(s->focal > 0 && s->planar_screen))
-        return fail(err, ENG_ERR_PARAM, "%s: lens shading needs a focal length > 0 and a planar sensor", n);
+        return eng_fail(err, ENG_ERR_PARAM, "%s: lens shading needs a focal length > 0 and a planar sensor", n);
     if (s->planar_screen && !(s->screen[0] > 0 && s->screen[1] > 0))
-        return fail(err, ENG_ERR_PARAM, "%s: screen %g x %g m must be > 0", n, s->screen[0], s->screen[1]);
+        return eng_fail(err, ENG_ERR_PARAM, "%s: screen %g x %g m must be > 0", n, s->screen[0], s->screen[1]);
     return ENG_OK;
 }
