@@ -161,6 +161,10 @@ typedef struct alf_occluder {
     alf_tx_desc x, y;       /* the separable factors */
 } alf_occluder;
 
+/* The occluder's orthonormal frame: u normalised, v made orthogonal to it,
+ * n = u x v (the way light travels through it). */
+alf_result alf_occluder_frame(const alf_occluder *occ, double u[3], double v[3], double n[3], alf_error *err);
+
 /* Axis-aligned box in the occluder frame (X, Y, Z), Z > 0 downstream. */
 typedef struct alf_box { double lo[3], hi[3]; } alf_box;
 

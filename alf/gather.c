@@ -160,6 +160,32 @@ void alf_gather_destroy(alf_gather *g)
     free(g);
 }
 
+static alf_result check_vec(alf_error *err, const char *what, const double v[3])
+{
+    for (int i = 0; i < 3; i++)
+        if (!isfinite(v[i])) return alf__fail(err, ALF_ERR_PARAM, "%s[%d] = %g is not finite", what, i, v[i]);
+    return ALF_OK;
+}
+
+alf_result alf_occluder_frame(const alf_occluder *occ, double u[3], double v[3], double n[3], alf_error *err)
+{
+    alf_result r;
+    if ((r = check_vec(err, "occluder u", occ->u)) || (r = check_vec(err, "occluder v", occ->v))) return r;
+    double nu = sqrt(dot3(occ->u, occ->u));
+    if (!(nu > 0.0)) return alf__fail(err, ALF_ERR_PARAM, "occluder u axis has zero length");
+    for (int i = 0; i < 3; i++) u[i] = occ->u[i] / nu;
+    double pv = dot3(occ->v, u);
+    for (int i = 0; i < 3; i++) v[i] = occ->v[i] - pv * u[i];
+    double nv = sqrt(dot3(v, v));
+    if (!(nv > 1e-12 * sqrt(dot3(occ->v, occ->v))))
+        return alf__fail(err, ALF_ERR_PARAM, "occluder v axis is zero or parallel to u");
+    for (int i = 0; i < 3; i++) v[i] /= nv;
+    n[0] = u[1] * v[2] - u[2] * v[1];
+    n[1] = u[2] * v[0] - u[0] * v[2];
+    n[2] = u[0] * v[1] - u[1] * v[0];
+    return ALF_OK;
+}
+
 /* ----------------------------------------------------------------- planner */
 
 int alf_plan_samples(const alf_transformer *t, double lambda, double fmax, double margin)
@@ -244,7 +270,7 @@ static alf_result plan_axis(alf_gather *g, axis *a, alf_axis_plan *p, const alf_
     if (floor_m < MIN_SAMPLES_PER_INTERVAL) floor_m = MIN_SAMPLES_PER_INTERVAL;
     double width = 0.0;
     for (int i = 0; i < niv; i++) width += iv[i].hi - iv[i].lo;
-    int *m = malloc(sizeof *m * (size_t)niv);
+    int *m = malloc(sizeof *m * (size_t)(niv > 0 ? niv : 1));
     if (!m) return alf__fail(err, ALF_ERR_ALLOC, "gather: out of memory");
     int total = 0, nyq = 0, under = 0;
     for (int i = 0; i < niv; i++) {
@@ -352,12 +378,6 @@ static alf_result build_table(alf_gather *g, axis *a, alf_axis_plan *p, const al
     return ALF_OK;
 }
 
-static alf_result check_vec(alf_error *err, const char *what, const double v[3])
-{
-    for (int i = 0; i < 3; i++)
-        if (!isfinite(v[i])) return alf__fail(err, ALF_ERR_PARAM, "%s[%d] = %g is not finite", what, i, v[i]);
-    return ALF_OK;
-}
 
 alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_error *err)
 {
@@ -388,24 +408,8 @@ alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_err
     g->method = d->method;
     double tol = d->tol > 0.0 ? d->tol : 1e-4;
 
-    /* Orthonormal frame: u as given, v made orthogonal to it, n = u x v. */
-    double nu = sqrt(dot3(d->occ.u, d->occ.u));
-    if (!(nu > 0.0)) {
-        alf_gather_destroy(g);
-        return alf__fail(err, ALF_ERR_PARAM, "occluder u axis has zero length");
-    }
-    for (int i = 0; i < 3; i++) g->u[i] = d->occ.u[i] / nu, g->o[i] = d->occ.origin[i];
-    double pv = dot3(d->occ.v, g->u);
-    for (int i = 0; i < 3; i++) g->v[i] = d->occ.v[i] - pv * g->u[i];
-    double nv = sqrt(dot3(g->v, g->v));
-    if (!(nv > 1e-12 * sqrt(dot3(d->occ.v, d->occ.v)))) {
-        alf_gather_destroy(g);
-        return alf__fail(err, ALF_ERR_PARAM, "occluder v axis is zero or parallel to u");
-    }
-    for (int i = 0; i < 3; i++) g->v[i] /= nv;
-    g->n[0] = g->u[1] * g->v[2] - g->u[2] * g->v[1];
-    g->n[1] = g->u[2] * g->v[0] - g->u[0] * g->v[2];
-    g->n[2] = g->u[0] * g->v[1] - g->u[1] * g->v[0];
+    for (int i = 0; i < 3; i++) g->o[i] = d->occ.origin[i];
+    if ((r = alf_occluder_frame(&d->occ, g->u, g->v, g->n, err))) goto fail;
 
     /* The source in the occluder frame. */
     if (d->src.kind == ALF_SOURCE_PLANE) {

@@ -1,13 +1,13 @@
 /* peers.c - OPD phasor sums and the band-limited angular spectrum method,
  * the peers the ALF gather is measured against (see peers.h). */
 #include "peers.h"
+#include "internal.h"
 
 /* complex.h first: fftw_complex is then C99's double complex. */
 #include <complex.h>
 #include <fftw3.h>
 #include <limits.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -16,19 +16,6 @@
 #define M_PI 3.14159265358979323846
 #endif
 
-/* ---------------------------------------------------------------- errors */
-
-static alf_result fail(alf_error *err, alf_result code, const char *fmt, ...)
-{
-    if (err) {
-        va_list ap;
-        err->code = code;
-        va_start(ap, fmt);
-        vsnprintf(err->msg, sizeof err->msg, fmt, ap);
-        va_end(ap);
-    }
-    return code;
-}
 
 static alf_result ok(alf_error *err)
 {
@@ -55,16 +42,16 @@ struct alf_peer_samples {
 static alf_result samples_alloc(long long n, alf_peer_samples **out, alf_error *err)
 {
     if (n > PEER_MAX_SAMPLES)
-        return fail(err, ALF_ERR_ALLOC, "samples: %lld samples exceed the limit of %d", n,
+        return alf__fail(err, ALF_ERR_ALLOC, "samples: %lld samples exceed the limit of %d", n,
                     PEER_MAX_SAMPLES);
     alf_peer_samples *s = calloc(1, sizeof *s);
-    if (!s) return fail(err, ALF_ERR_ALLOC, "samples: out of memory");
+    if (!s) return alf__fail(err, ALF_ERR_ALLOC, "samples: out of memory");
     s->n = (int)n;
     if (n > 0) {
         s->s = malloc((size_t)n * sizeof *s->s);
         if (!s->s) {
             free(s);
-            return fail(err, ALF_ERR_ALLOC, "samples: out of memory for %lld samples", n);
+            return alf__fail(err, ALF_ERR_ALLOC, "samples: out of memory for %lld samples", n);
         }
     }
     *out = s;
@@ -74,25 +61,25 @@ static alf_result samples_alloc(long long n, alf_peer_samples **out, alf_error *
 alf_result alf_peer_samples_create_slits(const alf_peer_slits_desc *desc,
                                          alf_peer_samples **out, alf_error *err)
 {
-    if (!out) return fail(err, ALF_ERR_PARAM, "samples: out = NULL must point to a result");
+    if (!out) return alf__fail(err, ALF_ERR_PARAM, "samples: out = NULL must point to a result");
     *out = NULL;
-    if (!desc) return fail(err, ALF_ERR_PARAM, "samples: desc = NULL must point to a slits desc");
+    if (!desc) return alf__fail(err, ALF_ERR_PARAM, "samples: desc = NULL must point to a slits desc");
     if (desc->count < 1 || !desc->slits)
-        return fail(err, ALF_ERR_PARAM, "samples: count = %d must be >= 1 with slits given",
+        return alf__fail(err, ALF_ERR_PARAM, "samples: count = %d must be >= 1 with slits given",
                     desc->count);
     if (desc->per_slit < 0)
-        return fail(err, ALF_ERR_PARAM, "samples: per_slit = %d must be >= 0", desc->per_slit);
+        return alf__fail(err, ALF_ERR_PARAM, "samples: per_slit = %d must be >= 0", desc->per_slit);
     if (desc->per_slit == 0 && desc->samples < 1)
-        return fail(err, ALF_ERR_PARAM, "samples: samples = %d must be >= 1 (or per_slit > 0)",
+        return alf__fail(err, ALF_ERR_PARAM, "samples: samples = %d must be >= 1 (or per_slit > 0)",
                     desc->samples);
     double total_w = 0.0;
     for (int k = 0; k < desc->count; k++) {
         const alf_slit *sl = &desc->slits[k];
         if (!isfinite(sl->center))
-            return fail(err, ALF_ERR_PARAM, "samples: slits[%d].center = %g m must be finite", k,
+            return alf__fail(err, ALF_ERR_PARAM, "samples: slits[%d].center = %g m must be finite", k,
                         sl->center);
         if (!finite_pos(sl->width))
-            return fail(err, ALF_ERR_PARAM, "samples: slits[%d].width = %g m must be > 0", k,
+            return alf__fail(err, ALF_ERR_PARAM, "samples: slits[%d].width = %g m must be > 0", k,
                         sl->width);
         total_w += sl->width;
     }
@@ -102,7 +89,7 @@ alf_result alf_peer_samples_create_slits(const alf_peer_slits_desc *desc,
      * on every run. */
     long long total = 0;
     int *cnt = malloc((size_t)desc->count * sizeof *cnt);
-    if (!cnt) return fail(err, ALF_ERR_ALLOC, "samples: out of memory");
+    if (!cnt) return alf__fail(err, ALF_ERR_ALLOC, "samples: out of memory");
     double cum = 0.0;
     long long prev = 0;
     for (int k = 0; k < desc->count; k++) {
@@ -141,19 +128,19 @@ alf_result alf_peer_samples_create_sampled(const double *t, int n, double x0, do
                                            int oversample, alf_peer_samples **out,
                                            alf_error *err)
 {
-    if (!out) return fail(err, ALF_ERR_PARAM, "samples: out = NULL must point to a result");
+    if (!out) return alf__fail(err, ALF_ERR_PARAM, "samples: out = NULL must point to a result");
     *out = NULL;
     if (n < 1 || !t)
-        return fail(err, ALF_ERR_PARAM, "samples: n = %d must be >= 1 with t given", n);
-    if (!isfinite(x0)) return fail(err, ALF_ERR_PARAM, "samples: x0 = %g m must be finite", x0);
-    if (!finite_pos(dx)) return fail(err, ALF_ERR_PARAM, "samples: dx = %g m must be > 0", dx);
+        return alf__fail(err, ALF_ERR_PARAM, "samples: n = %d must be >= 1 with t given", n);
+    if (!isfinite(x0)) return alf__fail(err, ALF_ERR_PARAM, "samples: x0 = %g m must be finite", x0);
+    if (!finite_pos(dx)) return alf__fail(err, ALF_ERR_PARAM, "samples: dx = %g m must be > 0", dx);
     if (oversample < 0)
-        return fail(err, ALF_ERR_PARAM, "samples: oversample = %d must be >= 0", oversample);
+        return alf__fail(err, ALF_ERR_PARAM, "samples: oversample = %d must be >= 0", oversample);
     int os = oversample ? oversample : 1;
     long long nz = 0;
     for (int i = 0; i < n; i++) {
         if (!isfinite(t[2 * i]) || !isfinite(t[2 * i + 1]))
-            return fail(err, ALF_ERR_PARAM, "samples: t[%d] = %g%+gi must be finite", i,
+            return alf__fail(err, ALF_ERR_PARAM, "samples: t[%d] = %g%+gi must be finite", i,
                         t[2 * i], t[2 * i + 1]);
         if (t[2 * i] != 0.0 || t[2 * i + 1] != 0.0) nz++;
     }
@@ -174,17 +161,17 @@ alf_result alf_peer_samples_create_sampled(const double *t, int n, double x0, do
 alf_result alf_peer_samples_create(const alf_peer_sample *smp, int n, alf_peer_samples **out,
                                    alf_error *err)
 {
-    if (!out) return fail(err, ALF_ERR_PARAM, "samples: out = NULL must point to a result");
+    if (!out) return alf__fail(err, ALF_ERR_PARAM, "samples: out = NULL must point to a result");
     *out = NULL;
     if (n < 0 || (n > 0 && !smp))
-        return fail(err, ALF_ERR_PARAM, "samples: n = %d must be >= 0 with samples given", n);
+        return alf__fail(err, ALF_ERR_PARAM, "samples: n = %d must be >= 0 with samples given", n);
     for (int i = 0; i < n; i++) {
         const alf_peer_sample *q = &smp[i];
         if (!isfinite(q->x) || !isfinite(q->re) || !isfinite(q->im))
-            return fail(err, ALF_ERR_PARAM, "samples: s[%d] = (x %g m, t %g%+gi) must be finite",
+            return alf__fail(err, ALF_ERR_PARAM, "samples: s[%d] = (x %g m, t %g%+gi) must be finite",
                         i, q->x, q->re, q->im);
         if (!finite_pos(q->w))
-            return fail(err, ALF_ERR_PARAM, "samples: s[%d].w = %g m must be > 0", i, q->w);
+            return alf__fail(err, ALF_ERR_PARAM, "samples: s[%d].w = %g m must be > 0", i, q->w);
     }
     alf_peer_samples *s;
     alf_result r = samples_alloc(n, &s, err);
@@ -438,12 +425,12 @@ static alf_result tab_build(alf_peer_opd *o, int axis, double tlo, double thi, d
         dim_set(&a->du, ulo, uhi, ku);
         long long nodes = (long long)a->dt.n * a->du.n;
         if (nodes > max_nodes)
-            return fail(err, ALF_ERR_ALLOC,
+            return alf__fail(err, ALF_ERR_ALLOC,
                         "opd: tol = %g needs %lld table nodes on axis %s, more than max_nodes = %lld",
                         tol, nodes, name, max_nodes);
         free(a->g);
         a->g = malloc((size_t)nodes * sizeof *a->g);
-        if (!a->g) return fail(err, ALF_ERR_ALLOC, "opd: out of memory for %lld table nodes", nodes);
+        if (!a->g) return alf__fail(err, ALF_ERR_ALLOC, "opd: out of memory for %lld table nodes", nodes);
         tab_fill(o, axis);
         peak = tab_peak(a);
         et = tab_check(o, axis, 0, peak);
@@ -454,7 +441,7 @@ static alf_result tab_build(alf_peer_opd *o, int axis, double tlo, double thi, d
         if (eu > bu) ku = (int)fmin(1e9, ceil(ku * 1.2 * cbrt(eu / bu)) + 1);
     }
     if (iter == 12)
-        return fail(err, ALF_ERR_PARAM, "opd: tol = %g not reached on axis %s (error %.3g)", tol,
+        return alf__fail(err, ALF_ERR_PARAM, "opd: tol = %g not reached on axis %s (error %.3g)", tol,
                     name, et + eu);
     a->has_table = 1;
     alf_peer_table_info *in = &a->info;
@@ -523,53 +510,53 @@ void alf_peer_opd_destroy(alf_peer_opd *o)
 
 alf_result alf_peer_opd_create(const alf_peer_opd_desc *desc, alf_peer_opd **out, alf_error *err)
 {
-    if (!out) return fail(err, ALF_ERR_PARAM, "opd: out = NULL must point to a result");
+    if (!out) return alf__fail(err, ALF_ERR_PARAM, "opd: out = NULL must point to a result");
     *out = NULL;
-    if (!desc) return fail(err, ALF_ERR_PARAM, "opd: desc = NULL must point to an opd desc");
+    if (!desc) return alf__fail(err, ALF_ERR_PARAM, "opd: desc = NULL must point to an opd desc");
     const alf_peer_light *L = &desc->light;
     if (!finite_pos(L->lambda))
-        return fail(err, ALF_ERR_PARAM, "opd: light.lambda = %g m must be > 0", L->lambda);
+        return alf__fail(err, ALF_ERR_PARAM, "opd: light.lambda = %g m must be > 0", L->lambda);
     if (L->kind == ALF_SOURCE_PLANE) {
         if (!isfinite(L->theta0) || !isfinite(L->phi0))
-            return fail(err, ALF_ERR_PARAM, "opd: light tilt (theta0 %g, phi0 %g) rad must be finite",
+            return alf__fail(err, ALF_ERR_PARAM, "opd: light tilt (theta0 %g, phi0 %g) rad must be finite",
                         L->theta0, L->phi0);
     } else if (L->kind == ALF_SOURCE_POINT) {
         if (!finite_pos(L->zs))
-            return fail(err, ALF_ERR_PARAM, "opd: light.zs = %g m must be > 0 (source before the occluder)",
+            return alf__fail(err, ALF_ERR_PARAM, "opd: light.zs = %g m must be > 0 (source before the occluder)",
                         L->zs);
         if (!isfinite(L->xs) || !isfinite(L->ys))
-            return fail(err, ALF_ERR_PARAM, "opd: light (xs %g, ys %g) m must be finite", L->xs,
+            return alf__fail(err, ALF_ERR_PARAM, "opd: light (xs %g, ys %g) m must be finite", L->xs,
                         L->ys);
     } else {
-        return fail(err, ALF_ERR_PARAM, "opd: light.kind = %d must be ALF_SOURCE_PLANE or ALF_SOURCE_POINT",
+        return alf__fail(err, ALF_ERR_PARAM, "opd: light.kind = %d must be ALF_SOURCE_PLANE or ALF_SOURCE_POINT",
                     (int)L->kind);
     }
     if (desc->method != ALF_METHOD_BRUTE && desc->method != ALF_METHOD_SEPARABLE &&
         desc->method != ALF_METHOD_TABLE)
-        return fail(err, ALF_ERR_PARAM, "opd: method = %d must be BRUTE, SEPARABLE or TABLE",
+        return alf__fail(err, ALF_ERR_PARAM, "opd: method = %d must be BRUTE, SEPARABLE or TABLE",
                     (int)desc->method);
     double tol = desc->tol == 0.0 ? 1e-4 : desc->tol;
     long long max_nodes = desc->max_nodes == 0 ? (1LL << 22) : desc->max_nodes;
     const alf_box *bx = &desc->receivers;
     if (desc->method == ALF_METHOD_TABLE) {
         if (!(tol > 0.0 && tol < 1.0))
-            return fail(err, ALF_ERR_PARAM, "opd: tol = %g must be in (0, 1)", desc->tol);
+            return alf__fail(err, ALF_ERR_PARAM, "opd: tol = %g must be in (0, 1)", desc->tol);
         if (desc->max_nodes < 0)
-            return fail(err, ALF_ERR_PARAM, "opd: max_nodes = %d must be >= 0", desc->max_nodes);
+            return alf__fail(err, ALF_ERR_PARAM, "opd: max_nodes = %d must be >= 0", desc->max_nodes);
         for (int i = 0; i < 3; i++) {
             if (!isfinite(bx->lo[i]) || !isfinite(bx->hi[i]) || !(bx->lo[i] <= bx->hi[i]))
-                return fail(err, ALF_ERR_PARAM,
+                return alf__fail(err, ALF_ERR_PARAM,
                             "opd: receivers [%g, %g] m along axis %d must be finite with lo <= hi",
                             bx->lo[i], bx->hi[i], i);
         }
         if (!(bx->lo[2] > 0.0))
-            return fail(err, ALF_ERR_GEOMETRY,
+            return alf__fail(err, ALF_ERR_GEOMETRY,
                         "opd: receivers.lo[2] = %g m must be > 0 (receivers behind the occluder)",
                         bx->lo[2]);
     }
 
     alf_peer_opd *o = calloc(1, sizeof *o);
-    if (!o) return fail(err, ALF_ERR_ALLOC, "opd: out of memory");
+    if (!o) return alf__fail(err, ALF_ERR_ALLOC, "opd: out of memory");
     o->method = desc->method;
     o->kind = L->kind;
     o->lambda = L->lambda;
@@ -580,7 +567,7 @@ alf_result alf_peer_opd_create(const alf_peer_opd_desc *desc, alf_peer_opd **out
         opd_axis *a = &o->ax[k];
         if (axis_init(a, smp[k]) != ALF_OK) {
             alf_peer_opd_destroy(o);
-            return fail(err, ALF_ERR_ALLOC, "opd: out of memory for the samples");
+            return alf__fail(err, ALF_ERR_ALLOC, "opd: out of memory for the samples");
         }
         if (L->kind == ALF_SOURCE_POINT) {
             a->pos_src = k ? L->ys : L->xs;
@@ -666,11 +653,11 @@ double alf_peer_opd_irradiance(const alf_peer_opd *o, double X, double Y, double
 alf_result alf_peer_opd_eval(const alf_peer_opd *o, double X, double Y, double Z, double *out,
                              alf_error *err)
 {
-    if (!o || !out) return fail(err, ALF_ERR_PARAM, "opd: o and out must not be NULL");
+    if (!o || !out) return alf__fail(err, ALF_ERR_PARAM, "opd: o and out must not be NULL");
     if (!isfinite(X) || !isfinite(Y) || !isfinite(Z))
-        return fail(err, ALF_ERR_PARAM, "opd: receiver (%g, %g, %g) m must be finite", X, Y, Z);
+        return alf__fail(err, ALF_ERR_PARAM, "opd: receiver (%g, %g, %g) m must be finite", X, Y, Z);
     if (!(Z > 0.0))
-        return fail(err, ALF_ERR_GEOMETRY, "opd: Z = %g m must be > 0 (receiver behind the occluder)",
+        return alf__fail(err, ALF_ERR_GEOMETRY, "opd: Z = %g m must be > 0 (receiver behind the occluder)",
                     Z);
     *out = alf_peer_opd_irradiance(o, X, Y, Z);
     return ok(err);
@@ -752,31 +739,31 @@ void alf_asm_destroy(alf_asm *a)
 
 alf_result alf_asm_create(const alf_asm_desc *desc, alf_asm **out, alf_error *err)
 {
-    if (!out) return fail(err, ALF_ERR_PARAM, "asm: out = NULL must point to a result");
+    if (!out) return alf__fail(err, ALF_ERR_PARAM, "asm: out = NULL must point to a result");
     *out = NULL;
-    if (!desc) return fail(err, ALF_ERR_PARAM, "asm: desc = NULL must point to an asm desc");
-    if (desc->nx < 2) return fail(err, ALF_ERR_PARAM, "asm: nx = %d must be >= 2", desc->nx);
-    if (desc->ny < 2) return fail(err, ALF_ERR_PARAM, "asm: ny = %d must be >= 2", desc->ny);
-    if (!finite_pos(desc->dx)) return fail(err, ALF_ERR_PARAM, "asm: dx = %g m must be > 0", desc->dx);
-    if (!finite_pos(desc->dy)) return fail(err, ALF_ERR_PARAM, "asm: dy = %g m must be > 0", desc->dy);
+    if (!desc) return alf__fail(err, ALF_ERR_PARAM, "asm: desc = NULL must point to an asm desc");
+    if (desc->nx < 2) return alf__fail(err, ALF_ERR_PARAM, "asm: nx = %d must be >= 2", desc->nx);
+    if (desc->ny < 2) return alf__fail(err, ALF_ERR_PARAM, "asm: ny = %d must be >= 2", desc->ny);
+    if (!finite_pos(desc->dx)) return alf__fail(err, ALF_ERR_PARAM, "asm: dx = %g m must be > 0", desc->dx);
+    if (!finite_pos(desc->dy)) return alf__fail(err, ALF_ERR_PARAM, "asm: dy = %g m must be > 0", desc->dy);
     if (!isfinite(desc->x0) || !isfinite(desc->y0))
-        return fail(err, ALF_ERR_PARAM, "asm: origin (x0 %g, y0 %g) m must be finite", desc->x0,
+        return alf__fail(err, ALF_ERR_PARAM, "asm: origin (x0 %g, y0 %g) m must be finite", desc->x0,
                     desc->y0);
     if (!finite_pos(desc->lambda))
-        return fail(err, ALF_ERR_PARAM, "asm: lambda = %g m must be > 0", desc->lambda);
+        return alf__fail(err, ALF_ERR_PARAM, "asm: lambda = %g m must be > 0", desc->lambda);
     if (desc->transfer != ALF_ASM_EXACT && desc->transfer != ALF_ASM_FRESNEL)
-        return fail(err, ALF_ERR_PARAM, "asm: transfer = %d must be ALF_ASM_EXACT or ALF_ASM_FRESNEL",
+        return alf__fail(err, ALF_ERR_PARAM, "asm: transfer = %d must be ALF_ASM_EXACT or ALF_ASM_FRESNEL",
                     (int)desc->transfer);
     long long pts = 4LL * desc->nx * desc->ny;
     if (!desc->separable && pts > ASM_MAX_POINTS)
-        return fail(err, ALF_ERR_ALLOC, "asm: padded grid %d x %d exceeds %lld points",
+        return alf__fail(err, ALF_ERR_ALLOC, "asm: padded grid %d x %d exceeds %lld points",
                     2 * desc->nx, 2 * desc->ny, ASM_MAX_POINTS);
     if ((long long)desc->nx * desc->ny > ASM_MAX_POINTS)
-        return fail(err, ALF_ERR_ALLOC, "asm: grid %d x %d exceeds %lld points", desc->nx,
+        return alf__fail(err, ALF_ERR_ALLOC, "asm: grid %d x %d exceeds %lld points", desc->nx,
                     desc->ny, ASM_MAX_POINTS);
 
     alf_asm *a = calloc(1, sizeof *a);
-    if (!a) return fail(err, ALF_ERR_ALLOC, "asm: out of memory");
+    if (!a) return alf__fail(err, ALF_ERR_ALLOC, "asm: out of memory");
     a->d = *desc;
     a->px = 2 * desc->nx;
     a->py = 2 * desc->ny;
@@ -788,7 +775,7 @@ alf_result alf_asm_create(const alf_asm_desc *desc, alf_asm **out, alf_error *er
     if (!desc->separable) a->buf = fftw_malloc((size_t)a->px * a->py * sizeof *a->buf);
     if (!a->field || !a->irr || !a->bx || !a->by || (!desc->separable && !a->buf)) {
         alf_asm_destroy(a);
-        return fail(err, ALF_ERR_ALLOC, "asm: out of memory for a %d x %d grid", desc->nx, desc->ny);
+        return alf__fail(err, ALF_ERR_ALLOC, "asm: out of memory for a %d x %d grid", desc->nx, desc->ny);
     }
     /* FFTW_ESTIMATE: deterministic, quick to plan, and it leaves the arrays alone. */
     a->fwdx = fftw_plan_dft_1d(a->px, a->bx, a->bx, FFTW_FORWARD, FFTW_ESTIMATE);
@@ -801,7 +788,7 @@ alf_result alf_asm_create(const alf_asm_desc *desc, alf_asm **out, alf_error *er
     }
     if (!a->fwdx || !a->invx || !a->fwdy || !a->invy || (!desc->separable && (!a->fwd || !a->inv))) {
         alf_asm_destroy(a);
-        return fail(err, ALF_ERR_ALLOC, "asm: FFTW could not plan a %d x %d transform", a->px, a->py);
+        return alf__fail(err, ALF_ERR_ALLOC, "asm: FFTW could not plan a %d x %d transform", a->px, a->py);
     }
     a->info.px = a->px;
     a->info.py = a->py;
@@ -840,25 +827,25 @@ static double complex transfer(const alf_asm *a, double f2, double z)
 static alf_result check_z(double z, alf_error *err)
 {
     if (!finite_pos(z))
-        return fail(err, ALF_ERR_PARAM, "asm: z = %g m must be > 0 and finite", z);
+        return alf__fail(err, ALF_ERR_PARAM, "asm: z = %g m must be > 0 and finite", z);
     return ALF_OK;
 }
 
 static alf_result check_mask(const double *t, long long n, const char *name, alf_error *err)
 {
-    if (!t) return fail(err, ALF_ERR_PARAM, "asm: %s = NULL must point to the mask", name);
+    if (!t) return alf__fail(err, ALF_ERR_PARAM, "asm: %s = NULL must point to the mask", name);
     for (long long i = 0; i < n; i++)
         if (!isfinite(t[2 * i]) || !isfinite(t[2 * i + 1]))
-            return fail(err, ALF_ERR_PARAM, "asm: %s[%lld] = %g%+gi must be finite", name, i,
+            return alf__fail(err, ALF_ERR_PARAM, "asm: %s[%lld] = %g%+gi must be finite", name, i,
                         t[2 * i], t[2 * i + 1]);
     return ALF_OK;
 }
 
 alf_result alf_asm_propagate(alf_asm *a, const double *t, double z, alf_error *err)
 {
-    if (!a) return fail(err, ALF_ERR_PARAM, "asm: a = NULL must point to an asm");
+    if (!a) return alf__fail(err, ALF_ERR_PARAM, "asm: a = NULL must point to an asm");
     if (a->d.separable)
-        return fail(err, ALF_ERR_UNSUPPORTED,
+        return alf__fail(err, ALF_ERR_UNSUPPORTED,
                     "asm: separable = 1 objects have no 2D transform; use alf_asm_propagate_separable");
     alf_result r = check_z(z, err);
     if (r != ALF_OK) return r;
@@ -930,7 +917,7 @@ static int asm_1d(const alf_asm *a, fftw_complex *b, fftw_plan fwd, fftw_plan in
 alf_result alf_asm_propagate_separable(alf_asm *a, const double *tx, const double *ty, double z,
                                        alf_error *err)
 {
-    if (!a) return fail(err, ALF_ERR_PARAM, "asm: a = NULL must point to an asm");
+    if (!a) return alf__fail(err, ALF_ERR_PARAM, "asm: a = NULL must point to an asm");
     alf_result r = check_z(z, err);
     if (r == ALF_OK) r = check_mask(tx, a->d.nx, "tx", err);
     if (r == ALF_OK) r = check_mask(ty, a->d.ny, "ty", err);

@@ -78,6 +78,7 @@ typedef struct optics {
     int nl;
     alf_gather *g[ALF_MAX_WAVELENGTHS];
     double th0[2], half[2], spread[2], zs; /* beam: centre slope, half width at the occluder, spread */
+    double org[3], u[3], v[3], n[3];       /* the occluder's frame */
     int planar;
     eng_shadow *shadow;
 } optics;
@@ -95,15 +96,10 @@ static double dot3(const double a[3], const double b[3]) { return a[0] * b[0] + 
  * beyond that the sinc^2 envelope is below 1e-3 of the peak. */
 static eng_result beam(const eng_scene *s, optics *o, eng_error *err)
 {
-    double n[3], u[3], v[3];
-    memcpy(u, s->occluder.u, sizeof u);
-    double nu = sqrt(dot3(u, u));
-    for (int k = 0; k < 3; k++) u[k] /= nu;
-    double pv = dot3(s->occluder.v, u);
-    for (int k = 0; k < 3; k++) v[k] = s->occluder.v[k] - pv * u[k];
-    double nv = sqrt(dot3(v, v));
-    for (int k = 0; k < 3; k++) v[k] /= nv;
-    n[0] = u[1] * v[2] - u[2] * v[1], n[1] = u[2] * v[0] - u[0] * v[2], n[2] = u[0] * v[1] - u[1] * v[0];
+    alf_error fe;
+    if (alf_occluder_frame(&s->occluder, o->u, o->v, o->n, &fe)) return eng_fail(err, ENG_ERR_PARAM, "%s", fe.msg);
+    memcpy(o->org, s->occluder.origin, sizeof o->org);
+    const double *u = o->u, *v = o->v, *n = o->n;
     double lmax = 0;
     for (int l = 0; l < s->spectrum.n; l++) lmax = fmax(lmax, s->spectrum.lambda[l]);
     for (int k = 0; k < 2; k++) {
@@ -131,6 +127,12 @@ static eng_result beam(const eng_scene *s, optics *o, eng_error *err)
     return ENG_OK;
 }
 
+static void to_local(const optics *o, const double p[3], double loc[3])
+{
+    double d[3] = {p[0] - o->org[0], p[1] - o->org[1], p[2] - o->org[2]};
+    loc[0] = dot3(d, o->u), loc[1] = dot3(d, o->v), loc[2] = dot3(d, o->n);
+}
+
 static int in_beam(const optics *o, const double p[3])
 {
     if (!(p[2] > 0)) return 0;
@@ -156,25 +158,17 @@ static eng_result optics_make(const eng_scene *s, const eng_gbuffer *gb, const e
     d.samples = s->render.samples;
     d.tol = s->render.tol;
     /* Receivers: the visible pixels inside the beam, in the occluder frame. */
-    alf_gather *probe;
     alf_error ae;
-    d.lambda = s->spectrum.lambda[0];
-    d.receivers.lo[2] = d.receivers.hi[2] = 1;
-    alf_gather_desc pd = d;
-    pd.method = ALF_METHOD_SEPARABLE;
-    pd.samples = 1;
-    if (alf_gather_create(&pd, &probe, &ae)) return eng_fail(err, ENG_ERR_PARAM, "%s: %s", s->name, ae.msg);
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     long count = 0;
     for (long k = 0; k < (long)gb->w * gb->h; k++) {
         if (gb->id[k] < 0) continue;
         double p[3];
-        alf_gather_to_local(probe, gb->pos + 3 * k, p);
+        to_local(o, gb->pos + 3 * k, p);
         if (!in_beam(o, p)) continue;
         for (int c = 0; c < 3; c++) lo[c] = fmin(lo[c], p[c]), hi[c] = fmax(hi[c], p[c]);
         count++;
     }
-    alf_gather_destroy(probe);
     if (count == 0) return ENG_OK; /* nothing visible is lit by the occluder */
     memcpy(d.receivers.lo, lo, sizeof lo);
     memcpy(d.receivers.hi, hi, sizeof hi);
@@ -191,14 +185,10 @@ static eng_result optics_make(const eng_scene *s, const eng_gbuffer *gb, const e
         /* Depth from the occluder's centre along its normal over the beam. */
         double ang = 0;
         for (int k = 0; k < 2; k++) ang = fmax(ang, fabs(atan(o->th0[k])) + atan(o->spread[k]));
-        double fov = fmin(2 * ang + 0.2, 170 * M_PI / 180), nrm[3], tgt[3], up[3];
-        double u[3], v[3];
-        memcpy(u, s->occluder.u, sizeof u);
-        memcpy(v, s->occluder.v, sizeof v);
-        nrm[0] = u[1] * v[2] - u[2] * v[1], nrm[1] = u[2] * v[0] - u[0] * v[2], nrm[2] = u[0] * v[1] - u[1] * v[0];
-        for (int k = 0; k < 3; k++) tgt[k] = s->occluder.origin[k] + nrm[k], up[k] = v[k];
+        double fov = fmin(2 * ang + 0.2, 170 * M_PI / 180), tgt[3];
+        for (int k = 0; k < 3; k++) tgt[k] = o->org[k] + o->n[k];
         eng_shadow_desc sd = {0};
-        sd.camera = eng_camera_look_at(s->occluder.origin, tgt, up, fov, 1e-5, 100);
+        sd.camera = eng_camera_look_at(o->org, tgt, o->v, fov, 1e-5, 100);
         sd.w = sd.h = 1024;
         if ((r = eng_shadow_create(&sd, &o->shadow, err)) || (r = eng_shadow_render(o->shadow, meshes, nm, err))) {
             optics_free(o);
@@ -286,11 +276,14 @@ static eng_result fabric(const eng_scene *s, const eng_gbuffer *gb, eng_frame *f
         double lam = s->spectrum.lambda[l], Z = 100 * W * W / lam;
         alf_gather_desc d = {0};
         d.occ = s->occluder;
-        d.src = (alf_source){.kind = ALF_SOURCE_PLANE, .dir = {0, 0, 0}};
-        /* along the occluder's normal: u x v */
-        d.src.dir[0] = d.occ.u[1] * d.occ.v[2] - d.occ.u[2] * d.occ.v[1];
-        d.src.dir[1] = d.occ.u[2] * d.occ.v[0] - d.occ.u[0] * d.occ.v[2];
-        d.src.dir[2] = d.occ.u[0] * d.occ.v[1] - d.occ.u[1] * d.occ.v[0];
+        /* lit along the occluder's normal */
+        double fu[3], fv[3];
+        d.src.kind = ALF_SOURCE_PLANE;
+        alf_error fe;
+        if (alf_occluder_frame(&d.occ, fu, fv, d.src.dir, &fe)) {
+            free(fx), free(fy);
+            return eng_fail(err, ENG_ERR_PARAM, "%s: %s", s->name, fe.msg);
+        }
         d.lambda = lam;
         d.method = ALF_METHOD_SEPARABLE;
         d.samples = s->render.samples;
@@ -377,7 +370,7 @@ static void shade_surface(const eng_scene *s, const eng_gbuffer *gb, const optic
                 }
                 if (o->nl > 0) {
                     double loc[3];
-                    alf_gather_to_local(o->g[0], p, loc);
+                    to_local(o, p, loc);
                     if (in_beam(o, loc) && (!o->shadow || eng_shadow_visible(o->shadow, p, 2e-5))) {
                         double irr[ALF_MAX_WAVELENGTHS], rgb[3];
                         for (int l = 0; l < nl; l++) {
