@@ -177,6 +177,7 @@ typedef struct alf_gather_desc {
     double tol;             /* target error relative to peak; 0: 1e-4 */
     alf_box receivers;      /* where irradiance will be asked for */
     const alf_transformer *tx, *ty;  /* optional, borrowed: use these instead of occ.x, occ.y */
+    int levels;             /* progressive levels, 0 or 1: none; at most 8 (samples rounded up to 3^(levels-1)) */
 } alf_gather_desc;
 
 /* The planner's choice for one axis. */
@@ -215,6 +216,19 @@ alf_result alf_gather_eval_local(const alf_gather *g, double X, double Y, double
 void alf_gather_to_local(const alf_gather *g, const double pos[3], double local[3]);
 /* Flatland factors: Ix(X, Z) and Iy(Y, Z), so that I = Ix Iy. */
 double alf_gather_axis(const alf_gather *g, int axis, double X, double Z);
+
+/* Progressive refinement, per axis. The distributed samples fall into
+ * levels 0 .. levels-1; level 0 is a coarse midpoint grid, each next level
+ * refines every cell by 3. A caller accumulates acc += alf_gather_axis_level
+ * for levels 0, 1, ... k-1 in that order (in double) and the point terms once;
+ * alf_gather_axis_partial(k, acc, points) is then the midpoint-rule gather on
+ * the level-(k-1) grid, and for k = levels it equals alf_gather_axis to the
+ * bit (separable method). Thread-safe like every evaluation. */
+int alf_gather_levels(const alf_gather *g);
+int alf_gather_level_samples(const alf_gather *g, int axis, int level);
+double alf_gather_axis_level(const alf_gather *g, int axis, int level, double X, double Z);
+double alf_gather_axis_points(const alf_gather *g, int axis, double X, double Z);
+double alf_gather_axis_partial(const alf_gather *g, int axis, int levels_done, double acc, double points, double Z);
 
 /* Samples per axis that the criterion of physics.md section 5 asks for. */
 int alf_plan_samples(const alf_transformer *t, double lambda, double fmax, double margin);

@@ -15,6 +15,7 @@
  * back to the separable gather and says so. */
 #define TABLE_MAX_NODES (4L * 1024 * 1024)
 #define MIN_SAMPLES_PER_INTERVAL 4
+#define MAX_LEVELS 8
 
 typedef struct axis {
     alf_transformer *own;
@@ -22,6 +23,12 @@ typedef struct axis {
     int open;
     int n;
     double *x, *w;
+    /* Progressive levels: samples are stored level by level, level l is
+     * [lstart[l], lstart[l + 1]); after levels 0..k the sum times lscale[k]
+     * is the midpoint rule on a grid 3^(L-1-k) times coarser. */
+    int levels;
+    int lstart[MAX_LEVELS + 1];
+    double lscale[MAX_LEVELS];
     int npt;
     const alf_point_term *pt;
     int psrc;              /* point source along this axis */
@@ -34,6 +41,7 @@ typedef struct axis {
 struct alf_gather {
     double lambda;
     alf_method method;
+    int levels, lmul;       /* progressive levels; lmul = 3^(levels - 1) */
     double o[3], u[3], v[3], n[3];
     axis ax[2];
     alf_plan plan;
@@ -61,13 +69,61 @@ static inline double axis_entry(const axis *a, double lambda, int i, double X, d
 
 static inline int axis_entries(const axis *a) { return a->n + a->npt + (a->open ? 1 : 0); }
 
-/* sum of the entries, times 1/(lambda Z): Ix(X, Z). */
+static double level_sum(const axis *a, double lambda, int l, double X, double uz)
+{
+    double s = 0.0;
+    for (int i = a->lstart[l]; i < a->lstart[l + 1]; i++) s += axis_entry(a, lambda, i, X, uz);
+    return s;
+}
+
+static double points_sum(const axis *a, double lambda, double X, double uz)
+{
+    double s = 0.0;
+    for (int i = a->n; i < axis_entries(a); i++) s += axis_entry(a, lambda, i, X, uz);
+    return s;
+}
+
+/* Level sums in level order, then the point terms, times 1/(lambda Z):
+ * Ix(X, Z). The progressive path (alf_gather_axis_level and _partial) does
+ * exactly these operations, so its last level equals this to the bit. */
 static double axis_direct(const axis *a, double lambda, double X, double Z)
 {
-    double uz = 1.0 / Z, s = 0.0;
-    int m = axis_entries(a);
-    for (int i = 0; i < m; i++) s += axis_entry(a, lambda, i, X, uz);
-    return s * uz / lambda;
+    double uz = 1.0 / Z, acc = 0.0;
+    for (int l = 0; l < a->levels; l++) acc += level_sum(a, lambda, l, X, uz);
+    return (acc * a->lscale[a->levels - 1] + points_sum(a, lambda, X, uz)) * uz / lambda;
+}
+
+int alf_gather_levels(const alf_gather *g) { return g->ax[0].levels; }
+
+int alf_gather_level_samples(const alf_gather *g, int axis_index, int level)
+{
+    const axis *a = &g->ax[axis_index ? 1 : 0];
+    if (level < 0 || level >= a->levels) return 0;
+    return a->lstart[level + 1] - a->lstart[level];
+}
+
+double alf_gather_axis_level(const alf_gather *g, int axis_index, int level, double X, double Z)
+{
+    const axis *a = &g->ax[axis_index ? 1 : 0];
+    if (!(Z > 0.0) || level < 0 || level >= a->levels) return 0.0;
+    return level_sum(a, g->lambda, level, X, 1.0 / Z);
+}
+
+double alf_gather_axis_points(const alf_gather *g, int axis_index, double X, double Z)
+{
+    const axis *a = &g->ax[axis_index ? 1 : 0];
+    if (!(Z > 0.0)) return 0.0;
+    return points_sum(a, g->lambda, X, 1.0 / Z);
+}
+
+double alf_gather_axis_partial(const alf_gather *g, int axis_index, int levels_done, double acc, double points,
+                               double Z)
+{
+    const axis *a = &g->ax[axis_index ? 1 : 0];
+    if (!(Z > 0.0) || levels_done < 1) return 0.0;
+    if (levels_done > a->levels) levels_done = a->levels;
+    double uz = 1.0 / Z;
+    return (acc * a->lscale[levels_done - 1] + points) * uz / g->lambda;
 }
 
 static double axis_table(const axis *a, double lambda, double X, double Z)
@@ -255,6 +311,9 @@ static alf_result plan_axis(alf_gather *g, axis *a, alf_axis_plan *p, const alf_
     memset(p, 0, sizeof *p);
     p->intervals = niv;
     p->points = a->npt;
+    a->levels = g->levels;
+    for (int l = 0; l <= g->levels; l++) a->lstart[l] = 0;
+    for (int l = 0; l < g->levels; l++) a->lscale[l] = 1.0;
     if (niv == 0) return ALF_OK;
 
     double th = theta_extreme(a, iv[0].lo, iv[niv - 1].hi, Xlo, Xhi, Zlo, Zhi);
@@ -285,6 +344,7 @@ static alf_result plan_axis(alf_gather *g, axis *a, alf_axis_plan *p, const alf_
             m[i] = (int)ceil(margin * 2.0 * w * p->fmax);
             if (m[i] < floor_m) m[i] = floor_m;
         }
+        if (m[i] % g->lmul) m[i] += g->lmul - m[i] % g->lmul;
         if (m[i] < q) under = 1;
         total += m[i];
     }
@@ -299,15 +359,30 @@ static alf_result plan_axis(alf_gather *g, axis *a, alf_axis_plan *p, const alf_
         free(m);
         return alf__fail(err, ALF_ERR_ALLOC, "gather: out of memory for %d samples", total);
     }
-    int c = 0;
-    for (int i = 0; i < niv; i++) {
-        double h = (iv[i].hi - iv[i].lo) / m[i];
-        for (int j = 0; j < m[i]; j++) {
-            a->x[c] = iv[i].lo + (j + 0.5) * h;
-            a->w[c] = h;
-            c++;
+    /* Level by level: fine sample j of an interval joins level l when it is
+     * the midpoint of a cell 3^(L-1-l) samples wide, j mod s = (s - 1)/2;
+     * midpoints of thirds nest, so each level's union is a midpoint grid. */
+    int c = 0, L = g->levels;
+    a->levels = L;
+    for (int l = 0; l < L; l++) {
+        long sl = 1;
+        for (int q = 0; q < L - 1 - l; q++) sl *= 3;
+        a->lscale[l] = (double)sl;
+        a->lstart[l] = c;
+        for (int i = 0; i < niv; i++) {
+            double h = (iv[i].hi - iv[i].lo) / m[i];
+            for (int j = 0; j < m[i]; j++) {
+                int lev = 0;
+                for (long s2 = (long)(g->lmul); s2 >= 1; s2 /= 3, lev++)
+                    if (j % s2 == (s2 - 1) / 2) break;
+                if (lev != l) continue;
+                a->x[c] = iv[i].lo + (j + 0.5) * h;
+                a->w[c] = h;
+                c++;
+            }
         }
     }
+    a->lstart[L] = c;
     free(m);
     a->n = total;
     p->samples = total;
@@ -387,6 +462,8 @@ alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_err
     if (d->method < ALF_METHOD_BRUTE || d->method > ALF_METHOD_TABLE)
         return alf__fail(err, ALF_ERR_PARAM, "gather method = %d is unknown", (int)d->method);
     if (d->samples < 0) return alf__fail(err, ALF_ERR_PARAM, "samples = %d must be >= 0 (0: planner)", d->samples);
+    if (d->levels < 0 || d->levels > MAX_LEVELS)
+        return alf__fail(err, ALF_ERR_PARAM, "progressive levels = %d must be in [0, %d]", d->levels, MAX_LEVELS);
     if (!isfinite(d->tol) || d->tol < 0.0 || d->tol >= 1.0)
         return alf__fail(err, ALF_ERR_PARAM, "tolerance = %g must be in [0, 1)", d->tol);
     if ((r = check_vec(err, "occluder origin", d->occ.origin)) || (r = check_vec(err, "occluder u", d->occ.u)) ||
@@ -406,6 +483,9 @@ alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_err
     if (!g) return alf__fail(err, ALF_ERR_ALLOC, "gather: out of memory");
     g->lambda = d->lambda;
     g->method = d->method;
+    g->levels = d->levels > 1 ? d->levels : 1;
+    g->lmul = 1;
+    for (int l = 1; l < g->levels; l++) g->lmul *= 3;
     double tol = d->tol > 0.0 ? d->tol : 1e-4;
 
     for (int i = 0; i < 3; i++) g->o[i] = d->occ.origin[i];

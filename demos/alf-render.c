@@ -30,6 +30,8 @@ static void usage(FILE *f)
           "  --method M              brute (the paper's 2D loop), separable, table (default)\n"
           "  --samples auto|N        occluder samples per axis (default: the planner's)\n"
           "  --tol T                 planner's target error relative to peak (default 1e-4)\n"
+          "  --levels L              progressive levels of the gather (samples rounded to 3^(L-1));\n"
+          "                          with --method separable equals alf-view's converged frame at L\n"
           "Tone:\n"
           "  --exposure E            linear multiplier (default: auto, peak to white)\n"
           "  --tonemap exposure|log  log: the paper's log intensity\n"
@@ -97,7 +99,7 @@ static int pattern_ok(const char *p)
 int main(int argc, char **argv)
 {
     const char *scene_arg = NULL, *out = NULL, *pfm = NULL, *pattern = NULL;
-    int w = 0, h = 0, frames = 1, method = -1, samples = -1, explain = 0, tonemap = -1, scene_flags = 0;
+    int w = 0, h = 0, frames = 1, method = -1, samples = -1, explain = 0, tonemap = -1, scene_flags = 0, levels = -1;
     double exposure = -1, tol = -1, log_range = -1;
     eng_scene_overrides ov;
     eng_scene_overrides_init(&ov);
@@ -132,14 +134,20 @@ int main(int argc, char **argv)
             if (sscanf(v, "%dx%d%c", &w, &h, &extra) != 2 || w < 1 || h < 1 || w > ENG_MAX_DIM || h > ENG_MAX_DIM)
                 return bad("--res must be WxH with each side in 1..16384, got '%s'", v);
         } else if (!strcmp(f, "--frames")) {
-            if (!num(f, v, 1, 100000, &x) || x != floor(x)) return bad("--frames must be a whole number, got '%s'", v);
+            if (!num(f, v, 1, 100000, &x)) return 2;
+            if (x != floor(x)) return bad("--frames must be a whole number, got '%s'", v);
             frames = (int)x;
         } else if (!strcmp(f, "--method")) {
             if ((method = alf_method_parse(v)) < 0) return bad("--method must be brute, separable or table, got '%s'", v);
         } else if (!strcmp(f, "--samples")) {
             if (!strcmp(v, "auto")) samples = 0;
-            else if (!num(f, v, 1, 1e7, &x) || x != floor(x)) return bad("--samples must be auto or a whole number, got '%s'", v);
+            else if (!num(f, v, 1, 1e7, &x)) return 2;
+            else if (x != floor(x)) return bad("--samples must be auto or a whole number, got '%s'", v);
             else samples = (int)x;
+        } else if (!strcmp(f, "--levels")) {
+            if (!num(f, v, 1, 8, &x)) return 2;
+            if (x != floor(x)) return bad("--levels must be a whole number in 1..8, got '%s'", v);
+            levels = (int)x;
         } else if (!strcmp(f, "--tol")) {
             if (!num(f, v, 1e-12, 0.5, &tol)) return 2;
         } else if (!strcmp(f, "--exposure")) {
@@ -167,8 +175,8 @@ int main(int argc, char **argv)
                 if (!num(f, v, -1e6, 1e6, &ov.time)) return 2;
                 ov.have_time = 1;
             } else if (!strcmp(f, "--wavelengths")) {
-                if (!num(f, v, 2, ALF_MAX_WAVELENGTHS, &x) || x != floor(x))
-                    return bad("--wavelengths must be a whole number in 2..64, got '%s'", v);
+                if (!num(f, v, 2, ALF_MAX_WAVELENGTHS, &x)) return 2;
+                if (x != floor(x)) return bad("--wavelengths must be a whole number in 2..64, got '%s'", v);
                 ov.wavelengths = (int)x;
             } else if (!strcmp(f, "--light")) {
                 char extra;
@@ -206,6 +214,7 @@ int main(int argc, char **argv)
     if (method >= 0) s.render.method = (alf_method)method;
     if (samples >= 0) s.render.samples = samples;
     if (tol > 0) s.render.tol = tol;
+    if (levels > 0) s.render.levels = levels;
     if (exposure > 0) s.render.exposure = exposure;
     if (tonemap >= 0) s.render.tonemap = (eng_tonemap)tonemap;
     if (log_range > 0) s.render.log_range = log_range;

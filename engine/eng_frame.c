@@ -79,6 +79,7 @@ typedef struct optics {
     alf_gather *g[ALF_MAX_WAVELENGTHS];
     double th0[2], half[2], spread[2], zs; /* beam: centre slope, half width at the occluder, spread */
     double org[3], u[3], v[3], n[3];       /* the occluder's frame */
+    alf_box box;                           /* the receivers the gathers were planned for */
     int planar;
     eng_shadow *shadow;
 } optics;
@@ -145,7 +146,7 @@ static int in_beam(const optics *o, const double p[3])
 }
 
 static eng_result optics_make(const eng_scene *s, const eng_gbuffer *gb, const eng_mesh *const *meshes, int nm,
-                              optics *o, eng_error *err)
+                              alf_method method, int levels, optics *o, eng_error *err)
 {
     memset(o, 0, sizeof *o);
     o->planar = s->planar_screen;
@@ -154,7 +155,8 @@ static eng_result optics_make(const eng_scene *s, const eng_gbuffer *gb, const e
     alf_gather_desc d = {0};
     d.occ = s->occluder;
     d.src = s->source;
-    d.method = s->render.method;
+    d.method = method;
+    d.levels = levels;
     d.samples = s->render.samples;
     d.tol = s->render.tol;
     /* Receivers: the visible pixels inside the beam, in the occluder frame. */
@@ -170,8 +172,18 @@ static eng_result optics_make(const eng_scene *s, const eng_gbuffer *gb, const e
         count++;
     }
     if (count == 0) return ENG_OK; /* nothing visible is lit by the occluder */
+    if (!o->planar) {
+        /* Room for moving meshes: a plan that still holds when the surface
+         * moves a little lets accumulation keep its history. */
+        for (int c = 0; c < 3; c++) {
+            double m = 0.125 * (hi[c] - lo[c]) + 0.01 * fmax(fabs(lo[c]), fabs(hi[c]));
+            lo[c] = c == 2 ? fmax(lo[c] - m, 0.5 * lo[c]) : lo[c] - m;
+            hi[c] += m;
+        }
+    }
     memcpy(d.receivers.lo, lo, sizeof lo);
     memcpy(d.receivers.hi, hi, sizeof hi);
+    o->box = d.receivers;
     o->nl = s->spectrum.n;
     for (int l = 0; l < o->nl; l++) {
         d.lambda = s->spectrum.lambda[l];
@@ -344,7 +356,16 @@ static eng_result fabric(const eng_scene *s, const eng_gbuffer *gb, eng_frame *f
 }
 
 /* Direct light and the ALF irradiance at each visible pixel, one tile per task. */
-static void shade_surface(const eng_scene *s, const eng_gbuffer *gb, const optics *o, eng_frame *f)
+/* Lit by the occluder: inside its beam and not shadowed. */
+static int lit_at(const optics *o, const double p[3], double loc[3])
+{
+    to_local(o, p, loc);
+    return in_beam(o, loc) && (!o->shadow || eng_shadow_visible(o->shadow, p, 2e-5));
+}
+
+/* lit: NULL to gather here; else the pixels whose f->irr the caller filled. */
+static void shade_surface(const eng_scene *s, const eng_gbuffer *gb, const optics *o, const unsigned char *lit,
+                          eng_frame *f)
 {
     eng_tile_grid grid = gb->grid;
     int nl = f->nl;
@@ -370,10 +391,13 @@ static void shade_surface(const eng_scene *s, const eng_gbuffer *gb, const optic
                 }
                 if (o->nl > 0) {
                     double loc[3];
-                    to_local(o, p, loc);
-                    if (in_beam(o, loc) && (!o->shadow || eng_shadow_visible(o->shadow, p, 2e-5))) {
+                    if (lit ? lit[k] : lit_at(o, p, loc)) {
                         double irr[ALF_MAX_WAVELENGTHS], rgb[3];
                         for (int l = 0; l < nl; l++) {
+                            if (lit) {
+                                irr[l] = f->irr[k * nl + l];
+                                continue;
+                            }
                             irr[l] = alf_gather_irradiance_local(o->g[l], loc[0], loc[1], loc[2]);
                             f->irr[k * nl + l] = (float)irr[l];
                         }
@@ -425,6 +449,50 @@ static void resolve(const eng_scene *s, eng_frame *f)
         }
 }
 
+/* Meshes and the G-buffer of one frame. */
+typedef struct gpass {
+    eng_mesh *meshes[ENG_SCENE_MAX_MESHES];
+    eng_raster *ras;
+    eng_gbuffer *gb;
+    int nm;
+} gpass;
+
+static void gpass_free(gpass *g)
+{
+    eng_gbuffer_destroy(g->gb);
+    eng_raster_destroy(g->ras);
+    for (int i = 0; i < g->nm; i++) eng_mesh_destroy(g->meshes[i]);
+    memset(g, 0, sizeof *g);
+}
+
+static eng_result gpass_run(const eng_scene *s, int w, int h, gpass *g, eng_error *err)
+{
+    eng_result r;
+    memset(g, 0, sizeof *g);
+    for (int i = 0; i < s->nmeshes; i++, g->nm++)
+        if ((r = make_mesh(&s->meshes[i], s->time, i, &g->meshes[i], err))) return r;
+    eng_raster_desc rd = {.w = w, .h = h, .tile = s->render.tile, .cull = ENG_CULL_BACK};
+    if ((r = eng_raster_create(&rd, &g->ras, err)) || (r = eng_gbuffer_create(w, h, &g->gb, err)) ||
+        (r = eng_raster_begin(g->ras, &s->camera, err)))
+        return r;
+    for (int i = 0; i < g->nm; i++)
+        if ((r = eng_raster_draw(g->ras, g->meshes[i], err))) return r;
+    return eng_raster_gbuffer(g->ras, g->gb, err);
+}
+
+static void summarise(const eng_scene *s, eng_frame *f)
+{
+    char wl[64];
+    if (s->spectrum.n == 1) snprintf(wl, sizeof wl, "1 wavelength (%.0f nm)", s->spectrum.lambda[0] * 1e9);
+    else snprintf(wl, sizeof wl, "%d wavelengths (%.0f-%.0f nm)", s->spectrum.n, s->spectrum.lambda[0] * 1e9,
+                  s->spectrum.lambda[s->spectrum.n - 1] * 1e9);
+    snprintf(f->summary, sizeof f->summary, "%s %dx%d t=%.3f s: %s; x %d y %d samples per axis (%s, Nyquist %d, %d)%s%s; %.1f ms",
+             s->name, f->w, f->h, s->time, wl, f->plan.x.samples, f->plan.y.samples,
+             s->render.samples ? "forced" : "planner", f->plan.x.nyquist, f->plan.y.nyquist,
+             f->plan.undersampled ? " UNDER-SAMPLED" : "", f->plan.beyond_paraxial ? " beyond paraxial range" : "",
+             f->ms_total);
+}
+
 eng_result eng_frame_render(const eng_scene *s, eng_frame *f, eng_error *err)
 {
     eng_result r;
@@ -436,31 +504,21 @@ eng_result eng_frame_render(const eng_scene *s, eng_frame *f, eng_error *err)
     memset(f->irr, 0, sizeof *f->irr * (size_t)f->w * f->h * f->nl);
     memset(&f->plan, 0, sizeof f->plan);
 
-    eng_mesh *meshes[ENG_SCENE_MAX_MESHES] = {0};
-    eng_raster *ras = NULL;
-    eng_gbuffer *gb = NULL;
+    gpass gp;
     optics o = {0};
-    for (int i = 0; i < s->nmeshes; i++)
-        if ((r = make_mesh(&s->meshes[i], s->time, i, &meshes[i], err))) goto done;
-    eng_raster_desc rd = {.w = f->w, .h = f->h, .tile = s->render.tile, .cull = ENG_CULL_BACK};
-    if ((r = eng_raster_create(&rd, &ras, err)) || (r = eng_gbuffer_create(f->w, f->h, &gb, err)) ||
-        (r = eng_raster_begin(ras, &s->camera, err)))
-        goto done;
-    for (int i = 0; i < s->nmeshes; i++)
-        if ((r = eng_raster_draw(ras, meshes[i], err))) goto done;
-    if ((r = eng_raster_gbuffer(ras, gb, err))) goto done;
+    if ((r = gpass_run(s, f->w, f->h, &gp, err))) goto done;
     double t1 = omp_get_wtime();
 
     if (s->shading == ENG_SHADE_LENS_EDGE) {
         r = lens_edge(s, f, err);
     } else if (s->shading == ENG_SHADE_FABRIC) {
-        r = fabric(s, gb, f, err);
+        r = fabric(s, gp.gb, f, err);
     } else {
-        if (s->has_occluder &&
-            (r = optics_make(s, gb, (const eng_mesh *const *)meshes, s->nmeshes, &o, err)))
+        if (s->has_occluder && (r = optics_make(s, gp.gb, (const eng_mesh *const *)gp.meshes, gp.nm, s->render.method,
+                                                s->render.levels, &o, err)))
             goto done;
         if (o.nl > 0) f->plan = *alf_gather_plan(o.g[0]);
-        shade_surface(s, gb, &o, f);
+        shade_surface(s, gp.gb, &o, NULL, f);
     }
     if (r) goto done;
     resolve(s, f);
@@ -468,20 +526,10 @@ eng_result eng_frame_render(const eng_scene *s, eng_frame *f, eng_error *err)
     f->ms_gbuffer = 1e3 * (t1 - t0);
     f->ms_shade = 1e3 * (t2 - t1);
     f->ms_total = 1e3 * (t2 - t0);
-    char wl[64];
-    if (s->spectrum.n == 1) snprintf(wl, sizeof wl, "1 wavelength (%.0f nm)", s->spectrum.lambda[0] * 1e9);
-    else snprintf(wl, sizeof wl, "%d wavelengths (%.0f-%.0f nm)", s->spectrum.n, s->spectrum.lambda[0] * 1e9,
-                  s->spectrum.lambda[s->spectrum.n - 1] * 1e9);
-    snprintf(f->summary, sizeof f->summary, "%s %dx%d t=%.3f s: %s; x %d y %d samples per axis (%s, Nyquist %d, %d)%s%s; %.1f ms",
-             s->name, f->w, f->h, s->time, wl, f->plan.x.samples, f->plan.y.samples,
-             s->render.samples ? "forced" : "planner", f->plan.x.nyquist, f->plan.y.nyquist,
-             f->plan.undersampled ? " UNDER-SAMPLED" : "", f->plan.beyond_paraxial ? " beyond paraxial range" : "",
-             f->ms_total);
+    summarise(s, f);
 done:
     optics_free(&o);
-    eng_gbuffer_destroy(gb);
-    eng_raster_destroy(ras);
-    for (int i = 0; i < s->nmeshes; i++) eng_mesh_destroy(meshes[i]);
+    gpass_free(&gp);
     return r;
 }
 
@@ -501,4 +549,260 @@ eng_result eng_frame_write_pfm(const eng_frame *f, const char *path, eng_error *
     r = eng_imagef_write_pfm(img, path, err);
     eng_imagef_destroy(img);
     return r;
+}
+
+/* ------------------------------------------------------------ accumulation */
+
+#define ACCUM_LEVELS 4          /* 27 fine samples per level-0 sample */
+#define REUSE_FRACTION 0.1      /* of the local fringe spacing */
+#define REUSE_RADIUS 6          /* pixels searched for a surface point's history */
+#define MAX_LEVELS_ACCUM 8
+
+/* The history lives in the pattern's space: each pixel keeps its partial
+ * sums and the occluder-frame point they were gathered at. The pattern is
+ * fixed in that space while meshes move through it, so a pixel takes over
+ * the history of whichever nearby pixel last saw (nearly) the same point. */
+typedef struct history {
+    double *acc;                /* per pixel, per wavelength: x sum, y sum, x points, y points */
+    double *loc;                /* per pixel: occluder-frame point of the sums */
+    signed char *lev;           /* per pixel: levels done, 0 none */
+} history;
+
+struct eng_accum {
+    int w, h, nl, L;
+    int have;                   /* a plan (optics) and history exist */
+    eng_scene key;              /* the scene the history belongs to */
+    optics o;
+    history hist[2];
+    int cur;
+    unsigned char *lit;
+    eng_accum_status st;
+};
+
+static void history_free(history *h)
+{
+    free(h->acc), free(h->loc), free(h->lev);
+    memset(h, 0, sizeof *h);
+}
+
+static int history_alloc(history *h, size_t n, int nl)
+{
+    history_free(h);
+    h->acc = calloc(n * (size_t)nl * 4, sizeof *h->acc);
+    h->loc = calloc(n * 3, sizeof *h->loc);
+    h->lev = calloc(n, 1);
+    return h->acc && h->loc && h->lev;
+}
+
+eng_result eng_accum_create(int w, int h, eng_accum **out, eng_error *err)
+{
+    *out = NULL;
+    if (w < 1 || h < 1 || w > ENG_MAX_DIM || h > ENG_MAX_DIM)
+        return eng_fail(err, ENG_ERR_PARAM, "accumulation size %dx%d is outside 1..%d", w, h, ENG_MAX_DIM);
+    eng_accum *a = calloc(1, sizeof *a);
+    if (!a || !(a->lit = calloc((size_t)w * h, 1))) {
+        free(a);
+        return eng_fail(err, ENG_ERR_ALLOC, "accumulation: out of memory for %dx%d", w, h);
+    }
+    a->w = w, a->h = h;
+    *out = a;
+    return ENG_OK;
+}
+
+void eng_accum_destroy(eng_accum *a)
+{
+    if (!a) return;
+    optics_free(&a->o);
+    history_free(&a->hist[0]);
+    history_free(&a->hist[1]);
+    free(a->lit);
+    free(a);
+}
+
+eng_accum_status eng_accum_get_status(const eng_accum *a) { return a->st; }
+
+/* What moves the diffraction pattern itself: the occluder, its source, the
+ * wavelengths and the gather's model. A change of these resets. Scenes are
+ * built zeroed (eng_scene_builtin, eng_scene_load), so memcmp sees fields. */
+static int pattern_changed(const eng_scene *a, const eng_scene *b)
+{
+    return memcmp(&a->occluder, &b->occluder, sizeof a->occluder) || memcmp(&a->source, &b->source, sizeof a->source) ||
+           memcmp(&a->spectrum, &b->spectrum, sizeof a->spectrum) || a->source_scale != b->source_scale ||
+           a->render.samples != b->render.samples || a->render.tol != b->render.tol ||
+           a->render.levels != b->render.levels || a->has_occluder != b->has_occluder || a->shadows != b->shadows ||
+           a->render.w != b->render.w || a->render.h != b->render.h;
+}
+
+static int inside(const alf_box *b, const double p[3])
+{
+    for (int c = 0; c < 3; c++)
+        if (p[c] < b->lo[c] || p[c] > b->hi[c]) return 0;
+    return 1;
+}
+
+/* Shift between two occluder-frame points in units of the local fringe
+ * spacing lambda Z / span, per axis (the pattern scales with X / Z). */
+static double pattern_shift(const optics *o, double lambda, const double p[3], const double q[3])
+{
+    double worst = 0;
+    for (int c = 0; c < 2; c++) {
+        double spacing = lambda * p[2] / fmax(2 * o->half[c], 1e-12);
+        double d = fabs(p[c] - q[c]) + fabs(p[2] - q[2]) * fabs(p[c]) / p[2];
+        worst = fmax(worst, d / spacing);
+    }
+    return worst;
+}
+
+eng_result eng_accum_step(eng_accum *a, const eng_scene *s, long budget, int temporal, eng_frame *f, eng_error *err)
+{
+    eng_result r;
+    double t0 = omp_get_wtime();
+    if ((r = eng_scene_check(s, err))) return r;
+    if (s->shading != ENG_SHADE_SURFACE) {
+        /* lens and fabric are one pass: nothing to accumulate */
+        a->st = (eng_accum_status){1, 1, 0, 0, 1, 0, 0.0};
+        return eng_frame_render(s, f, err);
+    }
+    if (f->w != a->w || f->h != a->h || s->render.w != a->w || s->render.h != a->h || f->nl != s->spectrum.n)
+        return eng_fail(err, ENG_ERR_PARAM, "accumulation %dx%d: frame %dx%d x %d or scene %dx%d does not match", a->w,
+                        a->h, f->w, f->h, f->nl, s->render.w, s->render.h);
+    if (budget < 0) return eng_fail(err, ENG_ERR_PARAM, "accumulation budget = %ld must be >= 0", budget);
+    gpass gp;
+    if ((r = gpass_run(s, a->w, a->h, &gp, err))) {
+        gpass_free(&gp);
+        return r;
+    }
+    double t1 = omp_get_wtime();
+    size_t n = (size_t)a->w * a->h;
+    int reset = !a->have || pattern_changed(&a->key, s);
+    /* A lit pixel outside the receivers the plan was made for: replan. */
+    if (!reset && a->o.nl > 0)
+        for (size_t k = 0; k < n && !reset; k++) {
+            double loc[3];
+            if (gp.gb->id[k] >= 0 && lit_at(&a->o, gp.gb->pos + 3 * k, loc) && !inside(&a->o.box, loc)) reset = 1;
+        }
+    int moved = !reset && memcmp(&a->key, s, sizeof *s) != 0;
+    /* nothing was lit when planned; the view may have turned to the beam */
+    if (moved && a->o.nl == 0 && s->has_occluder) reset = 1, moved = 0;
+    if (reset) {
+        optics_free(&a->o);
+        memset(&a->o, 0, sizeof a->o);
+        a->L = s->render.levels > 1 ? s->render.levels : ACCUM_LEVELS;
+        a->nl = s->spectrum.n;
+        a->have = 0;
+        if (s->has_occluder && (r = optics_make(s, gp.gb, (const eng_mesh *const *)gp.meshes, gp.nm,
+                                                ALF_METHOD_SEPARABLE, a->L, &a->o, err))) {
+            gpass_free(&gp);
+            return r;
+        }
+        if (!history_alloc(&a->hist[0], n, a->nl) || !history_alloc(&a->hist[1], n, a->nl)) {
+            gpass_free(&gp);
+            return eng_fail(err, ENG_ERR_ALLOC, "accumulation: out of memory");
+        }
+        a->have = 1;
+    } else if (a->o.shadow && moved) {
+        eng_shadow_render(a->o.shadow, (const eng_mesh *const *)gp.meshes, gp.nm, NULL); /* casters may have moved */
+    }
+    a->key = *s;
+    memset(f->irr, 0, sizeof *f->irr * n * (size_t)f->nl);
+    memset(&f->plan, 0, sizeof f->plan);
+    const optics *o = &a->o;
+    const history *old = &a->hist[a->cur];
+    history *nw = &a->hist[1 - a->cur];
+    int L = a->L, nl = a->nl, W = a->w, H = a->h;
+    long cost[MAX_LEVELS_ACCUM], total = 0;
+    for (int l = 0; l < L && o->nl > 0; l++) {
+        int cx = alf_gather_level_samples(o->g[0], 0, l), cy = alf_gather_level_samples(o->g[0], 1, l);
+        cost[l] = cx > cy ? cx : cy;
+        total += cost[l];
+    }
+    long lit_n = 0, kept = 0, done_min = L, samples_min = total;
+    eng_tile_grid grid = gp.gb->grid;
+#pragma omp parallel for schedule(dynamic, 1) reduction(+ : lit_n, kept) reduction(min : done_min, samples_min)
+    for (int t = 0; t < grid.count; t++) {
+        eng_rect rc = eng_tile_grid_rect(&grid, t);
+        for (int j = rc.y0; j < rc.y1; j++)
+            for (int i = rc.x0; i < rc.x1; i++) {
+                size_t k = (size_t)j * W + i;
+                double loc[3];
+                a->lit[k] = o->nl > 0 && gp.gb->id[k] >= 0 && lit_at(o, gp.gb->pos + 3 * k, loc);
+                nw->lev[k] = 0;
+                if (!a->lit[k]) continue;
+                lit_n++;
+                double *ac = nw->acc + k * (size_t)nl * 4;
+                /* Whose history: this pixel's while nothing moves; under motion
+                 * the nearest point in pattern space within REUSE_RADIUS. */
+                long src = -1;
+                if (!moved) {
+                    if (old->lev[k] > 0) src = (long)k;
+                } else if (temporal) {
+                    double best = REUSE_FRACTION;
+                    for (int dj = -REUSE_RADIUS; dj <= REUSE_RADIUS; dj++)
+                        for (int di = -REUSE_RADIUS; di <= REUSE_RADIUS; di++) {
+                            int ii = i + di, jj = j + dj;
+                            if (ii < 0 || jj < 0 || ii >= W || jj >= H) continue;
+                            size_t q = (size_t)jj * W + ii;
+                            if (old->lev[q] <= 0) continue;
+                            double sh = pattern_shift(o, s->spectrum.lambda[0], loc, old->loc + 3 * q);
+                            if (sh < best) best = sh, src = (long)q;
+                        }
+                    if (src >= 0) kept++;
+                }
+                int lev = 0;
+                /* the point the sums were started at: kept with the history, so
+                 * that drift over many frames is bounded by REUSE_FRACTION */
+                const double *from = loc;
+                if (src >= 0) {
+                    lev = old->lev[src];
+                    memcpy(ac, old->acc + (size_t)src * nl * 4, sizeof *ac * (size_t)nl * 4);
+                    from = old->loc + 3 * (size_t)src;
+                } else {
+                    for (int l = 0; l < nl; l++) {
+                        ac[4 * l] = ac[4 * l + 1] = 0;
+                        ac[4 * l + 2] = alf_gather_axis_points(o->g[l], 0, loc[0], loc[2]);
+                        ac[4 * l + 3] = alf_gather_axis_points(o->g[l], 1, loc[1], loc[2]);
+                    }
+                }
+                /* at least one level a step, more while the budget lasts */
+                long left = budget;
+                while (lev < L) {
+                    for (int l = 0; l < nl; l++) {
+                        ac[4 * l] += alf_gather_axis_level(o->g[l], 0, lev, loc[0], loc[2]);
+                        ac[4 * l + 1] += alf_gather_axis_level(o->g[l], 1, lev, loc[1], loc[2]);
+                    }
+                    left -= cost[lev];
+                    lev++;
+                    if (budget == 0 || lev >= L || cost[lev] > left) break;
+                }
+                nw->lev[k] = (signed char)lev;
+                memcpy(nw->loc + 3 * k, from, sizeof loc);
+                for (int l = 0; l < nl; l++) {
+                    double ix = alf_gather_axis_partial(o->g[l], 0, lev, ac[4 * l], ac[4 * l + 2], loc[2]);
+                    double iy = alf_gather_axis_partial(o->g[l], 1, lev, ac[4 * l + 1], ac[4 * l + 3], loc[2]);
+                    f->irr[k * nl + l] = (float)(ix * iy);
+                }
+                long sd = 0;
+                for (int l = 0; l < lev; l++) sd += cost[l];
+                if (lev < done_min) done_min = lev;
+                if (sd < samples_min) samples_min = sd;
+            }
+    }
+    a->cur = 1 - a->cur;
+    if (o->nl > 0) f->plan = *alf_gather_plan(o->g[0]);
+    shade_surface(s, gp.gb, o, a->lit, f);
+    resolve(s, f);
+    gpass_free(&gp);
+    double t2 = omp_get_wtime();
+    f->ms_gbuffer = 1e3 * (t1 - t0);
+    f->ms_shade = 1e3 * (t2 - t1);
+    f->ms_total = 1e3 * (t2 - t0);
+    a->st.levels = L;
+    a->st.level = lit_n ? (int)done_min : L;
+    a->st.samples_total = total;
+    a->st.samples_done = lit_n ? samples_min : total;
+    a->st.converged = a->st.level >= L;
+    a->st.reset = reset;
+    a->st.reused = lit_n ? (double)kept / lit_n : 0.0;
+    summarise(s, f);
+    return ENG_OK;
 }

@@ -80,6 +80,7 @@ typedef struct eng_render_settings {
     eng_tonemap tonemap;
     double log_range;       /* ENG_TONE_LOG: decades shown below the frame's peak; 0: 4 */
     int tile;               /* 0: 64 */
+    int levels;             /* progressive levels of the gather (alf_gather_desc.levels); 0: 1 */
 } eng_render_settings;
 
 typedef struct eng_scene {
@@ -149,6 +150,37 @@ void eng_frame_destroy(eng_frame *f);
 eng_result eng_frame_render(const eng_scene *s, eng_frame *f, eng_error *err);
 /* Raw PFM: 'Pf' of the irradiance for one wavelength, else 'PF' linear sRGB. */
 eng_result eng_frame_write_pfm(const eng_frame *f, const char *path, eng_error *err);
+
+/* ----------------------------------------------------------- accumulation
+ * Progressive refinement and temporal accumulation over frames (the
+ * viewer's loop). While nothing changes, each step adds one level of occluder
+ * samples: level 0 is a coarse midpoint grid per support interval and each
+ * level refines it by 3 (midpoints nest), so every intermediate image is the
+ * gather over a regular sub-grid and after the last level the frame is
+ * byte-identical to eng_frame_render with the method forced to separable.
+ * When meshes or lights move, history is reused per pixel where the surface
+ * point moved less than `reuse_fraction` of the local fringe spacing, and
+ * rejected elsewhere; a change of occluder, wavelengths or source that moves
+ * the pattern resets it. The work per step is fixed in samples (`budget`),
+ * never in milliseconds, so the frames do not depend on the machine. */
+typedef struct eng_accum eng_accum;
+
+typedef struct eng_accum_status {
+    int level, levels;          /* levels done, of levels in all */
+    long samples_done, samples_total;  /* per pixel per axis, summed over levels */
+    int converged;              /* all levels done: equals the full render */
+    int reset;                  /* this step discarded the history */
+    double reused;              /* fraction of lit pixels whose history was kept */
+} eng_accum_status;
+
+eng_result eng_accum_create(int w, int h, eng_accum **out, eng_error *err);
+void eng_accum_destroy(eng_accum *a);
+/* One step of scene s into f. budget: occluder samples per pixel per axis
+ * this step may evaluate (0: exactly one level). temporal: 0 disables history
+ * reuse under motion (every moving frame starts afresh). */
+eng_result eng_accum_step(eng_accum *a, const eng_scene *s, long budget, int temporal, eng_frame *f,
+                          eng_error *err);
+eng_accum_status eng_accum_get_status(const eng_accum *a);
 
 #ifdef __cplusplus
 }
