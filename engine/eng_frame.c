@@ -576,6 +576,7 @@ struct eng_accum {
     history hist[2];
     int cur;
     unsigned char *lit;
+    double *credit;             /* per pixel: samples it may still spend, carried between steps */
     eng_accum_status st;
 };
 
@@ -600,7 +601,8 @@ eng_result eng_accum_create(int w, int h, eng_accum **out, eng_error *err)
     if (w < 1 || h < 1 || w > ENG_MAX_DIM || h > ENG_MAX_DIM)
         return eng_fail(err, ENG_ERR_PARAM, "accumulation size %dx%d is outside 1..%d", w, h, ENG_MAX_DIM);
     eng_accum *a = calloc(1, sizeof *a);
-    if (!a || !(a->lit = calloc((size_t)w * h, 1))) {
+    if (!a || !(a->lit = calloc((size_t)w * h, 1)) || !(a->credit = calloc((size_t)w * h, sizeof *a->credit))) {
+        if (a) free(a->lit);
         free(a);
         return eng_fail(err, ENG_ERR_ALLOC, "accumulation: out of memory for %dx%d", w, h);
     }
@@ -616,6 +618,7 @@ void eng_accum_destroy(eng_accum *a)
     history_free(&a->hist[0]);
     history_free(&a->hist[1]);
     free(a->lit);
+    free(a->credit);
     free(a);
 }
 
@@ -763,17 +766,25 @@ eng_result eng_accum_step(eng_accum *a, const eng_scene *s, long budget, int tem
                         ac[4 * l + 3] = alf_gather_axis_points(o->g[l], 1, loc[1], loc[2]);
                     }
                 }
-                /* at least one level a step, more while the budget lasts */
-                long left = budget;
+                /* budget 0: one level a step. Otherwise each pixel earns
+                 * `budget` samples a step and spends them on whole levels; a
+                 * pixel starting afresh always does level 0 (it has nothing to
+                 * show), and fresh pixels start with staggered credit so the
+                 * expensive levels spread over steps instead of landing on one. */
+                double *cr = &a->credit[k];
+                if (lev == 0) cr[0] = budget > 0 ? budget * (double)((k * 2654435761u) % 1024u) / 1024.0 : 0;
+                cr[0] += (double)budget;
                 while (lev < L) {
+                    if (budget > 0 && lev > 0 && cr[0] < (double)cost[lev]) break;
                     for (int l = 0; l < nl; l++) {
                         ac[4 * l] += alf_gather_axis_level(o->g[l], 0, lev, loc[0], loc[2]);
                         ac[4 * l + 1] += alf_gather_axis_level(o->g[l], 1, lev, loc[1], loc[2]);
                     }
-                    left -= cost[lev];
+                    cr[0] -= (double)cost[lev];
                     lev++;
-                    if (budget == 0 || lev >= L || cost[lev] > left) break;
+                    if (budget == 0) break;
                 }
+                if (cr[0] < 0) cr[0] = 0;
                 nw->lev[k] = (signed char)lev;
                 memcpy(nw->loc + 3 * k, from, sizeof loc);
                 for (int l = 0; l < nl; l++) {

@@ -161,6 +161,24 @@ static void test_progressive(void)
     for (int k = 0; k < 2; k++) step(a2, &s, 0, 1, f2);
     check_true("progressive: partial frames identical at 1 and 2 threads",
                !memcmp(f1->irr, f2->irr, sizeof *f1->irr * 96 * 64), "level 2");
+    /* A budget below a level's cost: pixels spend whole levels as their
+     * credit allows, so convergence takes about total / budget steps and
+     * still ends on the full render. */
+    eng_accum *ab;
+    eng_accum_create(96, 64, &ab, &e);
+    long budget = 30, total = eng_accum_get_status(a).samples_total;
+    int steps = 0;
+    do {
+        step(ab, &s, budget, 1, f);
+        steps++;
+    } while (!eng_accum_get_status(ab).converged && steps < 1000);
+    char bw[160];
+    snprintf(bw, sizeof bw, "%d steps at %ld samples a step for %ld samples; final frame identical", steps, budget, total);
+    check_true("budget below a level: spread over steps, converges to the full render",
+               steps >= (total - 12) / budget && steps <= total / budget + 3 &&
+                   !memcmp(f->irr, fx->irr, sizeof *f->irr * 96 * 64),
+               bw);
+    eng_accum_destroy(ab);
     eng_accum_destroy(a1), eng_accum_destroy(a2), eng_accum_destroy(a);
     eng_frame_destroy(f1), eng_frame_destroy(f2), eng_frame_destroy(f), eng_frame_destroy(fx);
 }
