@@ -22,7 +22,7 @@ TESTS    = $(TEST_SRC:tests/%.c=$(B)/tests/%)
 PROGS    = $(B)/alf-probe $(B)/alf-render $(B)/alf-view $(B)/alf-bench
 PROGS   := $(filter $(patsubst demos/%.c,$(B)/%,$(wildcard demos/alf-*.c)),$(PROGS))
 
-.PHONY: all deps run demo test validate sanitize golden-update clean
+.PHONY: all deps run demo test validate sanitize golden-update clean bench chart install
 # Keep objects: they are not intermediates to delete after linking.
 .SECONDARY:
 all: $(B)/.deps $(B)/libalf.a $(B)/libeng.a $(PROGS) $(TESTS)
@@ -89,11 +89,37 @@ validate: all
 test: all
 	@sh tests/run.sh $(TESTS)
 
+# Speed against accuracy (issue 5): CSVs into build/bench, about 10 minutes.
+bench: $(B)/alf-bench
+	$(B)/alf-bench --out $(B)/bench
+
+# The charts (PNG) from those CSVs, with gnuplot.
+chart:
+	@test -s $(B)/bench/young.csv || { echo "no CSVs in $(B)/bench: run 'make bench' first"; exit 1; }
+	gnuplot -e "dir='$(B)/bench'" tests/bench/chart.gp
+	@ls $(B)/bench/*.png
+
 sanitize:
 	$(MAKE) B=build/san CFLAGS="-std=c11 -O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer -Wall -Wextra" \
 	        LDFLAGS=-fsanitize=address,undefined test
 
 clean:
 	rm -rf $(B)
+
+# make install [PREFIX=/usr/local] [DESTDIR=]: the optics library alone, for
+# an engine with its own rasteriser (alf/alf_effect.h): PREFIX/lib/libalf.a,
+# alf.h and alf_effect.h in PREFIX/include/alf/ (include <alf/alf_effect.h>),
+# and PREFIX/lib/pkgconfig/alf.pc. libalf.a is built with $(OMPFLAGS), so it
+# calls the OpenMP runtime (gcc's: -lgomp) - linked, not forced on the
+# caller's compile. The .pc holds the absolute prefix; DESTDIR is not in it.
+PC_OMP_LIBS ?= $(if $(strip $(OMPFLAGS)),-lgomp)
+install: $(B)/libalf.a alf/alf.h alf/alf_effect.h
+	install -d $(DESTDIR)$(PREFIX)/lib/pkgconfig $(DESTDIR)$(PREFIX)/include/alf
+	install -m 644 $(B)/libalf.a $(DESTDIR)$(PREFIX)/lib/libalf.a
+	install -m 644 alf/alf.h alf/alf_effect.h $(DESTDIR)$(PREFIX)/include/alf/
+	printf '%s\n' 'prefix=$(abspath $(PREFIX))' 'libdir=$${prefix}/lib' 'includedir=$${prefix}/include' '' \
+	  'Name: alf' 'Description: Augmented Light Field wave optics: gather, planner, spectrum, engine plugin' \
+	  'Version: 0.1' 'Libs: -L$${libdir} -lalf -lfftw3 -lm $(PC_OMP_LIBS)' 'Cflags: -I$${includedir}' \
+	  > $(DESTDIR)$(PREFIX)/lib/pkgconfig/alf.pc
 
 -include $(shell find $(B)/obj -name '*.d' 2>/dev/null)

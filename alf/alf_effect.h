@@ -1,0 +1,180 @@
+/* alf_effect.h - the engine plugin: wave-optics irradiance for a G-buffer
+ * that someone else's rasteriser (GPU or CPU) produced. Needs only alf.h.
+ *
+ * Manual
+ * ------
+ * What: an alf_effect is one occluder (aperture, slits, grating, lens) lit by
+ * one source, at a set of wavelengths. Hand it a G-buffer - world positions
+ * and, optionally, normals of the visible pixels - and it returns irradiance
+ * per pixel and wavelength, or linear sRGB per pixel. Underneath it is one
+ * alf_gather per wavelength (alf.h), planned for the receivers you show it.
+ *
+ * Usage, once per frame or whenever a receiver moves:
+ *
+ *     alf_effect_desc d = {0};
+ *     d.occ = occluder;  d.src = source;              // world space, metres
+ *     d.nwavelengths = 8; d.lo_nm = 400; d.hi_nm = 700;  // or d.spectrum
+ *     d.method = ALF_METHOD_TABLE;
+ *     alf_effect *e;  alf_error err;
+ *     if (alf_effect_create(&d, &e, &err)) fail(err.msg);
+ *     alf_effect_plan(e, gbuf_pos, npix, &err);        // one thread, once
+ *     // any number of threads, each on its own slice [i0, i1):
+ *     alf_effect_shade_rgb(e, gbuf_pos + 3 * i0, gbuf_nrm + 3 * i0, i1 - i0,
+ *                          rgb + 3 * i0, &err);
+ *     alf_effect_destroy(e);
+ *
+ * Planning: the sampling planner sizes each gather from the receivers' box,
+ * so the effect models no more than the scene needs. Two ways to give it:
+ *  - alf_effect_plan(e, positions, count): the box of the given points that
+ *    lie inside the occluder's beam (below). Call it with the G-buffer you are
+ *    about to shade. Points that are non-finite or outside the beam do not
+ *    widen the box.
+ *  - a world-space box, in desc.receivers (with desc.has_receivers = 1, planned
+ *    at create) or with alf_effect_plan_box(): its eight corners are taken to
+ *    the occluder frame and the box clipped to the beam. Every corner must be
+ *    behind the occluder; a box that reaches the occluder plane cannot be
+ *    planned (the sample count grows as 1/Z) - plan from points instead.
+ * Shading an effect that was never planned is an error, not an implicit plan:
+ * a plan on first use would race between threads shading at once. If no
+ * receiver lies inside the beam the plan is "dark" and every point shades to
+ * 0 until the next plan. Points outside the planned box but inside the beam
+ * are evaluated too; the planner's tolerance is promised only inside the box.
+ * A new plan is built aside and swapped in on success: on failure the
+ * previous plan stays. Cost: a plan makes one gather per wavelength. The
+ * separable and brute gathers only lay out samples (microseconds); the
+ * table method fills its tables then, nodes times samples per wavelength:
+ * milliseconds for a flat screen, but a deep box (a wavy or tilted receiver
+ * spanning a range of Z) can take seconds. Re-plan when receivers move
+ * out of the planned box, not necessarily every frame.
+ *
+ * The beam ("beam culling"): the geometric shadow of the occluder's openings
+ * along the source's rays, widened on each side by desc.beam_lobes (0: 10)
+ * times lambda_max / a, a the narrowest opening of that axis (10 lambda / a
+ * reaches the tenth side lobe, where sinc^2 is below 1e-3 of the peak), plus,
+ * for a lens, the angle its aperture's edge is bent through (a / 2f). An axis
+ * without an opening (ALF_TX_OPEN, ideal pinholes) is not culled. A point
+ * outside the beam gets exactly 0 at every wavelength and costs no gather.
+ * desc.shade_all = 1 switches culling off: every point behind the occluder is
+ * gathered (a screen whose dark fringes far out are wanted in a log view).
+ * Points on or in front of the occluder plane (Z <= 0) always get 0.
+ *
+ * Output: alf_effect_shade writes count * nwavelengths floats, pixel-major:
+ * irradiance[i * nwavelengths + l]. alf_effect_shade_rgb writes 3 floats per
+ * pixel: linear sRGB through the spectrum's weights (alf_spectrum_resolve),
+ * so I = 1 at every wavelength gives (1, 1, 1). Irradiance is relative to the
+ * illumination's at the occluder (alf.h): 1 for a plane wave and no occluder.
+ * With normal == NULL it is the gather's value, the irradiance on a plane
+ * facing the occluder. With normals (need not be unit length) both functions
+ * multiply by cos = n . d / (|n| |d|), d from the point to the occluder's
+ * origin (the way the light arrives); cos <= 0 (the light reaches the back
+ * face) or a zero or non-finite normal gives 0, unless desc.two_sided, which
+ * uses |cos| (a screen lit from behind).
+ *
+ * Non-finite positions (NaN or infinite, as some engines store for sky
+ * pixels) are not an error: they shade to 0, and plan ignores them.
+ * count 0 is allowed everywhere: nothing is read or written, and the pointers
+ * may then be NULL. A plan from 0 points is dark.
+ *
+ * Threading: create, plan, plan_box and destroy change the effect; call them
+ * from one thread while no shade is running. shade and shade_rgb read the
+ * effect only (it is const) and write only their own output: call them from
+ * any number of threads at once, each on its own slice of pixels. The effect
+ * starts no threads while shading (planning may use OpenMP to fill tables).
+ * A pixel's value depends only on its own inputs: any split into slices
+ * gives the same bytes as one call over the whole buffer.
+ *
+ * Ownership: alf_effect_create returns an object the caller owns and frees
+ * with alf_effect_destroy (NULL is accepted). The desc and every array
+ * passed in are borrowed for the duration of the call only. Pointers
+ * returned by the accessors are borrowed from the effect: valid until the
+ * next plan or destroy.
+ *
+ * Errors: every function that can fail returns alf_result (ALF_OK = 0) and,
+ * when err is not NULL, fills err->msg with a sentence naming the bad
+ * parameter and its value. A rejected shade writes nothing.
+ *
+ * Units: SI metres and radians, world space; wavelengths in nanometres only
+ * in lo_nm and hi_nm (alf_spectrum holds metres).
+ *
+ * Installed: `make install PREFIX=/usr/local` puts this header and alf.h in
+ * PREFIX/include/alf/, libalf.a in PREFIX/lib and alf.pc in
+ * PREFIX/lib/pkgconfig. Include it as <alf/alf_effect.h>; build with
+ *     cc app.c $(pkg-config --cflags --libs alf)
+ */
+#ifndef ALF_EFFECT_H
+#define ALF_EFFECT_H
+
+#include "alf.h"
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct alf_effect alf_effect;
+
+/* Zero means default where a default exists. */
+typedef struct alf_effect_desc {
+    alf_occluder occ;        /* world pose and transmittance factors (alf.h) */
+    alf_source src;          /* world space */
+
+    /* Wavelengths: spectrum as given when spectrum.n > 0; otherwise
+     * nwavelengths (1..ALF_MAX_WAVELENGTHS) over [lo_nm, hi_nm] as
+     * alf_spectrum_make makes them (n = 1: lo_nm alone, grey weights). */
+    alf_spectrum spectrum;
+    int nwavelengths;
+    double lo_nm, hi_nm;
+
+    alf_method method;       /* as given: note 0 is ALF_METHOD_BRUTE, the
+                                O(M^2) reference; engines want SEPARABLE or TABLE */
+    int samples;             /* per axis, forced; 0: the planner's choice */
+    double tol;              /* planner's target error relative to peak; 0: 1e-4 */
+
+    int has_receivers;       /* 1: plan now from `receivers`; 0: wait for alf_effect_plan */
+    alf_box receivers;       /* WORLD space here (alf_box's lo/hi), unlike alf_gather_desc */
+
+    double beam_lobes;       /* beam widening in lambda_max / narrowest opening; 0: 10 */
+    int shade_all;           /* 1: no beam culling */
+    int two_sided;           /* 1: |cos| when normals are given */
+} alf_effect_desc;
+
+/* What the effect holds now. */
+typedef struct alf_effect_info {
+    int nwavelengths;
+    int planned;             /* a plan exists (possibly dark) */
+    int dark;                /* planned, but no receiver in the beam: all 0 */
+    size_t plan_points;      /* points given to the last alf_effect_plan (0 after a box plan) */
+    size_t plan_lit;         /* of those, finite, behind the occluder and in the beam */
+    alf_box box;             /* the box the gathers were planned for, OCCLUDER frame */
+    alf_plan plan;           /* the planner's choice at the first wavelength */
+} alf_effect_info;
+
+alf_result alf_effect_create(const alf_effect_desc *desc, alf_effect **out, alf_error *err);
+void alf_effect_destroy(alf_effect *e);
+
+/* Plan from receivers: 3 doubles (world x, y, z) per point. Not concurrent
+ * with shading. */
+alf_result alf_effect_plan(alf_effect *e, const double *positions, size_t count, alf_error *err);
+/* Plan from a world-space box (lo <= hi, finite, all of it behind the occluder). */
+alf_result alf_effect_plan_box(alf_effect *e, const alf_box *world, alf_error *err);
+
+/* pos: 3 doubles per pixel (world); normal: 3 floats per pixel or NULL;
+ * irradiance: count * nwavelengths floats, pixel then wavelength. */
+alf_result alf_effect_shade(const alf_effect *e, const double *pos, const float *normal, size_t count,
+                            float *irradiance, alf_error *err);
+/* rgb: 3 floats per pixel, linear sRGB. */
+alf_result alf_effect_shade_rgb(const alf_effect *e, const double *pos, const float *normal, size_t count,
+                                float *rgb, alf_error *err);
+
+void alf_effect_query_info(const alf_effect *e, alf_effect_info *dest);
+int alf_effect_nwavelengths(const alf_effect *e);
+/* The wavelengths and their sRGB weights. */
+const alf_spectrum *alf_effect_spectrum(const alf_effect *e);
+/* The gather of wavelength l, for direct use (alf_gather_axis and so on);
+ * NULL when unplanned, dark, or l is out of range. Borrowed. */
+const alf_gather *alf_effect_gather(const alf_effect *e, int l);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
