@@ -77,7 +77,7 @@ static eng_result make_mesh(const eng_mesh_spec *m, double t, int id, eng_mesh *
 typedef struct optics {
     int nl;
     alf_gather *g[ALF_MAX_WAVELENGTHS];
-    double th0[2], half[2], spread[2], zs; /* beam: centre slope, half width at the occluder, spread */
+    double th0[2], cen[2], half[2], spread[2], zs; /* beam: centre slope, centre and half width at the occluder, spread */
     double org[3], u[3], v[3], n[3];       /* the occluder's frame */
     alf_box box;                           /* the receivers the gathers were planned for */
     int planar;
@@ -109,7 +109,13 @@ static eng_result beam(const eng_scene *s, optics *o, eng_error *err)
         if (alf_transformer_create(k ? &s->occluder.y : &s->occluder.x, lmax, &t, &ae))
             return eng_fail(err, ENG_ERR_PARAM, "occluder: %s", ae.msg);
         double feat = alf_transformer_feature(t), span = alf_transformer_span(t);
-        o->half[k] = 0.5 * span;
+        const alf_interval *iv;
+        int niv = alf_transformer_support(t, &iv);
+        const alf_point_term *pt;
+        int npt = alf_transformer_points(t, &pt);
+        double lo = niv ? iv[0].lo : (npt ? pt[0].x : 0), hi = niv ? iv[niv - 1].hi : (npt ? pt[npt - 1].x : 0);
+        o->cen[k] = 0.5 * (lo + hi);
+        o->half[k] = fmax(0.5 * (hi - lo), 0.5 * span);
         o->spread[k] = feat > 0 ? 10 * lmax / feat : 4.0;
         alf_transformer_destroy(t);
     }
@@ -140,7 +146,7 @@ static int in_beam(const optics *o, const double p[3])
     if (o->planar) return 1;
     for (int k = 0; k < 2; k++) {
         double grow = o->zs > 0 ? 1 + p[2] / o->zs : 1;
-        if (fabs(p[k] - o->th0[k] * p[2]) > o->half[k] * grow + p[2] * o->spread[k]) return 0;
+        if (fabs(p[k] - o->cen[k] * grow - o->th0[k] * p[2]) > o->half[k] * grow + p[2] * o->spread[k]) return 0;
     }
     return 1;
 }
