@@ -841,6 +841,19 @@ static alf_result check_mask(const double *t, long long n, const char *name, alf
     return ALF_OK;
 }
 
+/* Where the method fails, said rather than shown. Far: the band limit
+ * leaves under 1 % of the spectrum, so the propagated field no longer fits
+ * the padded window and wraps. Near: the field's chirp at the window's edge,
+ * (half width) / (lambda Z), passes the grid's Nyquist 1/(2 dx). */
+static void asm_warn(alf_asm *a)
+{
+    double z = a->info.z, lx = a->d.lambda * z;
+    double fx = 0.5 * a->d.nx * a->d.dx / lx, fy = 0.5 * a->d.ny * a->d.dy / lx;
+    a->info.aliased = 0;
+    if (a->info.kept < 0.01) a->info.aliased |= 1;
+    if (fx > 0.5 / a->d.dx || fy > 0.5 / a->d.dy) a->info.aliased |= 2;
+}
+
 alf_result alf_asm_propagate(alf_asm *a, const double *t, double z, alf_error *err)
 {
     if (!a) return alf__fail(err, ALF_ERR_PARAM, "asm: a = NULL must point to an asm");
@@ -889,6 +902,7 @@ alf_result alf_asm_propagate(alf_asm *a, const double *t, double z, alf_error *e
     a->info.fx_limit = isfinite(flx) ? flx : 0.5 / a->d.dx;
     a->info.fy_limit = isfinite(fly) ? fly : 0.5 / a->d.dy;
     a->info.kept = (double)kept / ((double)px * py);
+    asm_warn(a);
     return ok(err);
 }
 
@@ -937,6 +951,7 @@ alf_result alf_asm_propagate_separable(alf_asm *a, const double *tx, const doubl
     }
     a->info.z = z;
     a->info.kept = ((double)kx / a->px) * ((double)ky / a->py);
+    asm_warn(a);
     return ok(err);
 }
 

@@ -201,6 +201,8 @@ typedef struct alf_asm_info {
     double z;               /* m, 0 before the first propagation */
     double fx_limit, fy_limit;  /* 1/m, band limits applied (the grid's Nyquist if none) */
     double kept;            /* fraction of the padded spectrum's bins kept (2D; 1D: x * y) */
+    int aliased;            /* bit 1: too far (band limit keeps < 1 %, the field wraps);
+                               bit 2: too near (the field's chirp passes the grid's Nyquist) */
 } alf_asm_info;
 
 typedef struct alf_asm alf_asm;
