@@ -178,6 +178,8 @@ typedef struct alf_gather_desc {
     alf_box receivers;      /* where irradiance will be asked for */
     const alf_transformer *tx, *ty;  /* optional, borrowed: use these instead of occ.x, occ.y */
     int levels;             /* progressive levels, 0 or 1: none; at most 8 (samples rounded up to 3^(levels-1)) */
+    long receiver_count;    /* how many receivers will be asked, if known (0: unknown): a table
+                               larger than that is not built, direct gathers are cheaper */
 } alf_gather_desc;
 
 /* The planner's choice for one axis. */

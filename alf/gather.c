@@ -431,6 +431,13 @@ static alf_result build_table(alf_gather *g, axis *a, alf_axis_plan *p, const al
                  TABLE_MAX_NODES);
         return ALF_OK;
     }
+    /* A node costs what a receiver costs: more nodes than receivers is more
+     * work than gathering at the receivers themselves. */
+    if (d->receiver_count > 0 && (double)tn * (double)tnz > (double)d->receiver_count) {
+        snprintf(why, whylen, "table of %ld x %ld nodes exceeds the %ld receivers: separable gather used", tn, tnz,
+                 d->receiver_count);
+        return ALF_OK;
+    }
     a->tab = malloc(sizeof *a->tab * (size_t)tn * (size_t)tnz);
     if (!a->tab) return ALF_ERR_ALLOC;
     a->tn = (int)tn;

@@ -190,6 +190,10 @@ static eng_result optics_make(const eng_scene *s, const eng_gbuffer *gb, const e
     memcpy(d.receivers.lo, lo, sizeof lo);
     memcpy(d.receivers.hi, hi, sizeof hi);
     o->box = d.receivers;
+    /* every lit pixel once, plus its footprint filter: a table larger than
+     * that costs more than it saves (an accumulating viewer re-plans seldom,
+     * so allow it a few hundred frames) */
+    d.receiver_count = count * (levels > 1 ? 256 : 4);
     o->nl = s->spectrum.n;
     for (int l = 0; l < o->nl; l++) {
         d.lambda = s->spectrum.lambda[l];
@@ -362,14 +366,61 @@ static eng_result fabric(const eng_scene *s, const eng_gbuffer *gb, eng_frame *f
 }
 
 /* Direct light and the ALF irradiance at each visible pixel, one tile per task. */
-/* Lit by the occluder: inside its beam and not shadowed. */
+/* Lit by the occluder: inside its beam and not shadowed; loc gets p in the occluder frame. */
 static int lit_at(const optics *o, const double p[3], double loc[3])
 {
     to_local(o, p, loc);
     return in_beam(o, loc) && (!o->shadow || eng_shadow_visible(o->shadow, p, 2e-5));
 }
 
-/* lit: NULL to gather here; else the pixels whose f->irr the caller filled. */
+/* The pixel's footprint in the occluder frame: half its extent along X and
+ * Y, from the neighbouring pixels of the same surface. */
+static void footprint(const optics *o, const eng_gbuffer *gb, int i, int j, const double loc[3], double half[2])
+{
+    half[0] = half[1] = 0;
+    const int di[4] = {1, -1, 0, 0}, dj[4] = {0, 0, 1, -1};
+    size_t k = (size_t)j * gb->w + i;
+    for (int q = 0; q < 4; q++) {
+        int ii = i + di[q], jj = j + dj[q];
+        if (ii < 0 || jj < 0 || ii >= gb->w || jj >= gb->h) continue;
+        size_t kk = (size_t)jj * gb->w + ii;
+        if (gb->id[kk] != gb->id[k]) continue;
+        double nb[3];
+        to_local(o, gb->pos + 3 * kk, nb);
+        for (int c = 0; c < 2; c++) half[c] = fmax(half[c], 0.5 * fabs(nb[c] - loc[c]));
+    }
+}
+
+/* Box filter of I over the footprint: I is Ix Iy, so its mean over an
+ * axis-aligned box is the product of the axes' means, each by the midpoint
+ * rule with enough points for the finest fringe, span / (lambda Z), 4 to a
+ * period. Returns the point value where a pixel resolves the fringes. */
+static double filtered(const alf_gather *g, const optics *o, double lambda, const double loc[3], const double half[2],
+                       double point)
+{
+    int n[2];
+    for (int c = 0; c < 2; c++) {
+        double f = 2 * o->half[c] / (lambda * loc[2]);
+        n[c] = (int)ceil(2 * half[c] * f * 4);
+        if (n[c] > 64) n[c] = 64;
+    }
+    if (n[0] <= 1 && n[1] <= 1) return point;
+    double m[2];
+    for (int c = 0; c < 2; c++) {
+        if (n[c] <= 1) {
+            m[c] = alf_gather_axis(g, c, loc[c], loc[2]);
+            continue;
+        }
+        double acc = 0;
+        for (int q = 0; q < n[c]; q++)
+            acc += alf_gather_axis(g, c, loc[c] - half[c] + (q + 0.5) * 2 * half[c] / n[c], loc[2]);
+        m[c] = acc / n[c];
+    }
+    return m[0] * m[1];
+}
+
+/* lit: NULL to gather here; else the pixels whose f->irr the caller filled,
+ * 2 where that is the full gather (filtered like the one-shot frame). */
 static void shade_surface(const eng_scene *s, const eng_gbuffer *gb, const optics *o, const unsigned char *lit,
                           eng_frame *f)
 {
@@ -397,6 +448,7 @@ static void shade_surface(const eng_scene *s, const eng_gbuffer *gb, const optic
                 }
                 if (o->nl > 0) {
                     double loc[3];
+                    to_local(o, p, loc);
                     if (lit ? lit[k] : lit_at(o, p, loc)) {
                         double irr[ALF_MAX_WAVELENGTHS], rgb[3];
                         for (int l = 0; l < nl; l++) {
@@ -406,6 +458,15 @@ static void shade_surface(const eng_scene *s, const eng_gbuffer *gb, const optic
                             }
                             irr[l] = alf_gather_irradiance_local(o->g[l], loc[0], loc[1], loc[2]);
                             f->irr[k * nl + l] = (float)irr[l];
+                        }
+                        /* The raw frame keeps point samples; the picture
+                         * integrates each pixel's footprint where fringes are
+                         * finer than it (the separable and table gathers). */
+                        if (lit ? lit[k] == 2 : s->render.method != ALF_METHOD_BRUTE) {
+                            double half[2];
+                            footprint(o, gb, i, j, loc, half);
+                            for (int l = 0; l < nl; l++)
+                                irr[l] = filtered(o->g[l], o, s->spectrum.lambda[l], loc, half, irr[l]);
                         }
                         /* Surface irradiance: I cos, the angle between the normal
                          * and the way back to the occluder. A planar screen is
@@ -792,6 +853,7 @@ eng_result eng_accum_step(eng_accum *a, const eng_scene *s, long budget, int tem
                 }
                 if (cr[0] < 0) cr[0] = 0;
                 nw->lev[k] = (signed char)lev;
+                if (lev == L) a->lit[k] = 2;
                 memcpy(nw->loc + 3 * k, from, sizeof loc);
                 for (int l = 0; l < nl; l++) {
                     double ix = alf_gather_axis_partial(o->g[l], 0, lev, ac[4 * l], ac[4 * l + 2], loc[2]);

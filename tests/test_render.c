@@ -10,6 +10,9 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
 #define GOLDEN_DIR "assets/golden"
 #define GOLDEN_SIZE 64
 /* Golden hashes are exact for the compiler that wrote them; another compiler
@@ -81,6 +84,42 @@ static void raw_vs_reference(const char *name, const eng_scene_overrides *o, con
     check_le(buf, ferr, 0);
     eng_imagef_destroy(img);
     eng_frame_destroy(f);
+}
+
+/* -------------------------------------------------- pixel footprint */
+
+/* Fringes finer than a pixel: the picture integrates each pixel's footprint,
+ * so a low-resolution frame matches a high-resolution one averaged down,
+ * while the raw frame stays point-sampled (and aliases). */
+static void footprint_filter(void)
+{
+    int lo = 48, f = 16, hi = lo * f;
+    eng_frame *a = render("young", NULL, lo, lo, NULL), *b = render("young", NULL, hi, hi, NULL);
+    eng_scene s;
+    eng_error e;
+    eng_scene_builtin("young", NULL, &s, &e);
+    double Z = s.meshes[0].plane.centre[2], sx = s.screen[0];
+    double peak = 0, ef = 0, ep = 0;
+    for (int j = 0; j < lo; j++)
+        for (int i = 0; i < lo; i++) {
+            double avg = 0;
+            for (int q = 0; q < f; q++)
+                for (int p = 0; p < f; p++) avg += b->rgb[3 * ((size_t)(j * f + q) * hi + (i * f + p))];
+            avg /= f * f;
+            double X = -0.5 * sx + (i + 0.5) * sx / lo, Y = 0.5 * sx - (j + 0.5) * sx / lo;
+            double c = Z / sqrt(X * X + Y * Y + Z * Z);
+            double point = a->irr[(size_t)j * lo + i] * c / M_PI;
+            peak = fmax(peak, avg);
+            ef = fmax(ef, fabs(a->rgb[3 * ((size_t)j * lo + i)] - avg));
+            ep = fmax(ep, fabs(point - avg));
+        }
+    printf("     young %dx%d (pixel %.2f mm, fringe 2.75 mm) vs %dx%d averaged: filtered %.2e, point-sampled %.2e of peak\n",
+           lo, lo, sx / lo * 1e3, hi, hi, ef / peak, ep / peak);
+    check_le("footprint-filtered low-res vs averaged high-res, /peak", ef / peak, 2e-2);
+    check_report(ep / peak > 5e-2 && ep > 10 * ef, "point-sampled low-res aliases",
+                 "%.2e > 5e-2 of peak and > 10x the filtered frame's", ep / peak);
+    eng_frame_destroy(a);
+    eng_frame_destroy(b);
 }
 
 /* ------------------------------------------------- golden, determinism */
@@ -253,6 +292,7 @@ int main(int argc, char **argv)
         raw_vs_reference("aperture", &o, "aperture 10 mm");
         o.distance_mm = 3000;
         raw_vs_reference("aperture", &o, "aperture 3 m");
+        footprint_filter();
     }
     golden(update);
     if (!update) cli();
