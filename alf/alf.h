@@ -178,6 +178,8 @@ typedef struct alf_gather_desc {
     alf_box receivers;      /* where irradiance will be asked for */
     const alf_transformer *tx, *ty;  /* optional, borrowed: use these instead of occ.x, occ.y */
     int levels;             /* progressive levels, 0 or 1: none; at most 8 (samples rounded up to 3^(levels-1)) */
+    double theta_max[2];    /* per axis, largest |theta2 - theta1| any receiver needs, if known
+                               (0: from the box's corners, which overestimate tilted beams) */
     long receiver_count;    /* how many receivers will be asked, if known (0: unknown): a table
                                larger than that is not built, direct gathers are cheaper */
 } alf_gather_desc;
@@ -190,6 +192,7 @@ typedef struct alf_axis_plan {
     int intervals;          /* support intervals sampled */
     int points;             /* point terms evaluated directly */
     int table_n, table_nz;  /* ALF_METHOD_TABLE: nodes along X (or Y) and along 1/Z */
+    double probe_error;     /* the rule's error estimated at probe receivers, relative to peak (planner's count) */
 } alf_axis_plan;
 
 typedef struct alf_plan {
@@ -197,7 +200,8 @@ typedef struct alf_plan {
     int undersampled;       /* a forced sample count below the criterion */
     double max_angle;       /* rad, largest receiver angle from the occluder's axis */
     double paraxial_limit;  /* rad, angle beyond which the paraxial model errs more than tol */
-    int beyond_paraxial;    /* max_angle > paraxial_limit */
+    double paraxial_error;  /* the model's estimate of the paraxial error over the receivers, /peak */
+    int beyond_paraxial;    /* paraxial_error > max(tol, 1e-3) */
     char reason[1024];      /* one line: what was chosen and why */
 } alf_plan;
 

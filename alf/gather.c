@@ -299,6 +299,76 @@ static double theta_extreme(const axis *a, double xlo, double xhi, double Xlo, d
     return m;
 }
 
+/* Midpoint samples, m[i] in interval i, stored level by level: fine sample
+ * j of an interval joins level l when it is the midpoint of a cell
+ * 3^(L-1-l) samples wide, j mod s = (s - 1)/2; midpoints of thirds nest, so
+ * each level's union is a midpoint grid. */
+static int fill_samples(axis *a, const alf_gather *g, const alf_interval *iv, int niv, const int *m, int total)
+{
+    free(a->x);
+    free(a->w);
+    a->x = malloc(sizeof *a->x * (size_t)(total > 0 ? total : 1));
+    a->w = malloc(sizeof *a->w * (size_t)(total > 0 ? total : 1));
+    if (!a->x || !a->w) return 1;
+    int c = 0, L = g->levels;
+    a->levels = L;
+    for (int l = 0; l < L; l++) {
+        long sl = 1;
+        for (int q = 0; q < L - 1 - l; q++) sl *= 3;
+        a->lscale[l] = (double)sl;
+        a->lstart[l] = c;
+        for (int i = 0; i < niv; i++) {
+            double h = (iv[i].hi - iv[i].lo) / m[i];
+            for (int j = 0; j < m[i]; j++) {
+                int lev = 0;
+                for (long s2 = (long)(g->lmul); s2 >= 1; s2 /= 3, lev++)
+                    if (j % s2 == (s2 - 1) / 2) break;
+                if (lev != l) continue;
+                a->x[c] = iv[i].lo + (j + 0.5) * h;
+                a->w[c] = h;
+                c++;
+            }
+        }
+    }
+    a->lstart[L] = c;
+    a->n = total;
+    return 0;
+}
+
+/* Midpoint sum of the distributed part with m[i] cells per interval. */
+static double midpoint_sum(const axis *a, const alf_interval *iv, int niv, const int *m, int mult, double X, double Z)
+{
+    double s = 0.0, uz = 1.0 / Z;
+    for (int i = 0; i < niv; i++) {
+        int n = m[i] * mult;
+        double h = (iv[i].hi - iv[i].lo) / n;
+        for (int j = 0; j < n; j++) {
+            double x = iv[i].lo + (j + 0.5) * h;
+            s += alf_transformer_eval(a->t, x, (X - x) * uz - theta1(a, x)) * h;
+        }
+    }
+    return s * uz;
+}
+
+/* Estimated error of the rule with m samples, relative to the axis's peak
+ * over the probes: 17 receivers across X at the nearest, middle and
+ * farthest Z (point terms are exact and cancel). */
+static double probe_error(const axis *a, double lambda, const alf_interval *iv, int niv, const int *m, double Xlo,
+                          double Xhi, double Zlo, double Zhi)
+{
+    (void)lambda;
+    double worst = 0.0, peak = 0.0;
+    double zs[3] = {Zlo, 0.5 * (Zlo + Zhi), Zhi};
+    for (int kz = 0; kz < (Zhi > Zlo ? 3 : 1); kz++)
+        for (int kx = 0; kx < 17; kx++) {
+            double X = Xlo + (Xhi - Xlo) * kx / 16.0;
+            double coarse = midpoint_sum(a, iv, niv, m, 1, X, zs[kz]), fine = midpoint_sum(a, iv, niv, m, 3, X, zs[kz]);
+            worst = fmax(worst, fabs(coarse - fine) * 9.0 / 8.0);
+            peak = fmax(peak, fabs(fine));
+        }
+    return peak > 0.0 ? worst / peak : 0.0;
+}
+
 static alf_result plan_axis(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gather_desc *d, int k,
                             double tol, alf_error *err)
 {
@@ -316,7 +386,10 @@ static alf_result plan_axis(alf_gather *g, axis *a, alf_axis_plan *p, const alf_
     for (int l = 0; l < g->levels; l++) a->lscale[l] = 1.0;
     if (niv == 0) return ALF_OK;
 
+    /* The box's corners bound the angles; a caller that knows its receivers
+     * (a beam along a tilted source) may know a tighter bound. */
     double th = theta_extreme(a, iv[0].lo, iv[niv - 1].hi, Xlo, Xhi, Zlo, Zhi);
+    if (d->theta_max[k] > 0.0 && d->theta_max[k] < th) th = d->theta_max[k];
     double slope = 1.0 / Zlo + (a->psrc ? 1.0 / a->zs : 0.0);
     p->fmax = alf_transformer_local_freq(a->t, th, slope);
     /* The midpoint rule's error falls as 1/M^2: a margin of 2 over Nyquist
@@ -348,43 +421,43 @@ static alf_result plan_axis(alf_gather *g, axis *a, alf_axis_plan *p, const alf_
         if (m[i] < q) under = 1;
         total += m[i];
     }
+    /* The criterion is a bound from the integrand's frequency; the rule's
+     * actual error depends on more (kinks, endpoints, the zone). So check it:
+     * at probe receivers compare M samples with 3M (error ~ 1/M^2, so
+     * e(M) ~ 9/8 |I_M - I_3M|) and refine until each axis holds tol / 2. */
+    /* Probing costs 51 receivers at M and 3M: skip it where that is more
+     * than the criterion's own count can be trusted to need (and fail fast
+     * on counts past the limit). */
+    if (d->samples == 0 && total <= 50000000 && (double)total * 4.0 * 51.0 <= 4e8) {
+        /* at most 16 times the criterion's count, and only while refining
+         * pays: outside the rule's 1/M^2 regime the estimate stops falling */
+        double grown = 1.0, last = INFINITY;
+        for (int it = 0; it < 6; it++) {
+            double e = probe_error(a, g->lambda, iv, niv, m, Xlo, Xhi, Zlo, Zhi);
+            p->probe_error = e;
+            if (!(e > 0.5 * tol) || e > 0.5 * last || grown >= 16.0) break;
+            last = e;
+            double f = fmin(fmin(4.0, 1.05 * sqrt(e / (0.5 * tol))), 16.0 / grown);
+            grown *= f;
+            total = 0;
+            for (int i = 0; i < niv; i++) {
+                m[i] = (int)ceil(m[i] * f);
+                if (m[i] % g->lmul) m[i] += g->lmul - m[i] % g->lmul;
+                total += m[i];
+            }
+            if (total > 50000000) break;
+        }
+    }
     if (total > 50000000) {
         free(m);
         return alf__fail(err, ALF_ERR_ALLOC, "gather: %d samples per axis requested (fmax %.3g /m); limit is 50000000",
                          total, p->fmax);
     }
-    a->x = malloc(sizeof *a->x * (size_t)total);
-    a->w = malloc(sizeof *a->w * (size_t)total);
-    if (!a->x || !a->w) {
+    if (fill_samples(a, g, iv, niv, m, total)) {
         free(m);
         return alf__fail(err, ALF_ERR_ALLOC, "gather: out of memory for %d samples", total);
     }
-    /* Level by level: fine sample j of an interval joins level l when it is
-     * the midpoint of a cell 3^(L-1-l) samples wide, j mod s = (s - 1)/2;
-     * midpoints of thirds nest, so each level's union is a midpoint grid. */
-    int c = 0, L = g->levels;
-    a->levels = L;
-    for (int l = 0; l < L; l++) {
-        long sl = 1;
-        for (int q = 0; q < L - 1 - l; q++) sl *= 3;
-        a->lscale[l] = (double)sl;
-        a->lstart[l] = c;
-        for (int i = 0; i < niv; i++) {
-            double h = (iv[i].hi - iv[i].lo) / m[i];
-            for (int j = 0; j < m[i]; j++) {
-                int lev = 0;
-                for (long s2 = (long)(g->lmul); s2 >= 1; s2 /= 3, lev++)
-                    if (j % s2 == (s2 - 1) / 2) break;
-                if (lev != l) continue;
-                a->x[c] = iv[i].lo + (j + 0.5) * h;
-                a->w[c] = h;
-                c++;
-            }
-        }
-    }
-    a->lstart[L] = c;
     free(m);
-    a->n = total;
     p->samples = total;
     p->nyquist = nyq;
     g->plan.undersampled |= under;
@@ -417,6 +490,8 @@ static alf_result build_table(alf_gather *g, axis *a, alf_axis_plan *p, const al
     long tn = (long)ceil((Xhi - Xlo) / h) + 5;
     long tnz = 1;
     double du = 0.0, ulo = 1.0 / Zhi, uhi = 1.0 / Zlo;
+    /* receivers on one plane, up to rounding of their positions */
+    if (Zhi - Zlo <= 1e-9 * Zlo) Zhi = Zlo;
     if (Zhi > Zlo) {
         const alf_interval *iv;
         int niv = alf_transformer_support(a->t, &iv);
@@ -547,7 +622,7 @@ alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_err
 
     /* Paraxial range: the widest angle between a receiver and a point of the
      * occluder, and how far receivers reach outside the geometric beam. */
-    double wide[2], outb[2];
+    double wide[2], outb[2], beam[2];
     for (int k = 0; k < 2; k++) {
         const alf_interval *iv;
         int niv = alf_transformer_support(g->ax[k].t, &iv);
@@ -555,8 +630,10 @@ alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_err
         double Zlo = d->receivers.lo[2];
         wide[k] = fmax(fabs(d->receivers.hi[k] - xlo), fabs(d->receivers.lo[k] - xhi)) / Zlo;
         /* the beam: the occluder's shadow along the incident direction */
-        double b0 = g->ax[k].psrc ? 0.0 : g->ax[k].th0;
+        double b0 = g->ax[k].psrc ? -g->ax[k].xs / g->ax[k].zs : g->ax[k].th0;
         outb[k] = fmax(0.0, fmax((d->receivers.hi[k] - xhi) / Zlo - b0, (xlo - d->receivers.lo[k]) / Zlo + b0));
+        /* inside the beam: its own tilt plus the occluder seen from there */
+        beam[k] = fabs(b0) + 0.5 * (xhi - xlo) / Zlo;
     }
     double ang = sqrt(wide[0] * wide[0] + wide[1] * wide[1]);
     double outside = sqrt(outb[0] * outb[0] + outb[1] * outb[1]);
@@ -566,7 +643,12 @@ alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_err
     double ptol = tol > 1e-3 ? tol : 1e-3;
     g->plan.max_angle = atan(ang);
     g->plan.paraxial_limit = alf_paraxial_limit(span, feat, d->lambda, ptol);
-    g->plan.beyond_paraxial = alf_paraxial_error_model(span, feat, d->lambda, ang, outside) > ptol;
+    /* Two regions: the lit beam at its own angle, where the envelope is 1
+     * (a tilted source is the case), and the widest receivers outside it. */
+    double in_beam = sqrt(beam[0] * beam[0] + beam[1] * beam[1]);
+    g->plan.paraxial_error = fmax(alf_paraxial_error_model(span, feat, d->lambda, fmin(in_beam, ang), 0.0),
+                                  alf_paraxial_error_model(span, feat, d->lambda, ang, outside));
+    g->plan.beyond_paraxial = g->plan.paraxial_error > ptol;
 
     char why[2][160] = {"", ""};
     if (d->method == ALF_METHOD_TABLE)

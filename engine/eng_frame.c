@@ -167,7 +167,7 @@ static eng_result optics_make(const eng_scene *s, const eng_gbuffer *gb, const e
     d.tol = s->render.tol;
     /* Receivers: the visible pixels inside the beam, in the occluder frame. */
     alf_error ae;
-    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY}, th[2] = {0, 0};
     long count = 0;
     for (long k = 0; k < (long)gb->w * gb->h; k++) {
         if (gb->id[k] < 0) continue;
@@ -175,6 +175,13 @@ static eng_result optics_make(const eng_scene *s, const eng_gbuffer *gb, const e
         to_local(o, gb->pos + 3 * k, p);
         if (!in_beam(o, p)) continue;
         for (int c = 0; c < 3; c++) lo[c] = fmin(lo[c], p[c]), hi[c] = fmax(hi[c], p[c]);
+        /* theta2 - theta1 at the occluder's edges: the angles this pixel needs */
+        for (int c = 0; c < 2; c++)
+            for (int e = -1; e <= 1; e += 2) {
+                double x = o->cen[c] + e * o->half[c];
+                double t1 = o->zs > 0 ? (x + o->th0[c] * o->zs) / o->zs : o->th0[c];
+                th[c] = fmax(th[c], fabs((p[c] - x) / p[2] - t1));
+            }
         count++;
     }
     if (count == 0) return ENG_OK; /* nothing visible is lit by the occluder */
@@ -190,10 +197,12 @@ static eng_result optics_make(const eng_scene *s, const eng_gbuffer *gb, const e
     memcpy(d.receivers.lo, lo, sizeof lo);
     memcpy(d.receivers.hi, hi, sizeof hi);
     o->box = d.receivers;
+    /* a quarter more, for meshes that move within the box */
+    for (int c = 0; c < 2; c++) d.theta_max[c] = o->planar ? 0 : 1.25 * th[c];
     /* every lit pixel once, plus its footprint filter: a table larger than
      * that costs more than it saves (an accumulating viewer re-plans seldom,
      * so allow it a few hundred frames) */
-    d.receiver_count = count * (levels > 1 ? 256 : 4);
+    d.receiver_count = count * (levels > 1 ? 256 : 16);
     o->nl = s->spectrum.n;
     for (int l = 0; l < o->nl; l++) {
         d.lambda = s->spectrum.lambda[l];
@@ -399,10 +408,14 @@ static double filtered(const alf_gather *g, const optics *o, double lambda, cons
                        double point)
 {
     int n[2];
+    const alf_plan *pl = alf_gather_plan(g);
     for (int c = 0; c < 2; c++) {
+        /* with a table a point costs O(1); without, a whole gather: then a
+         * few points only, which still take the edge off the aliasing */
+        int cap = (c ? pl->y.table_n : pl->x.table_n) > 0 ? 64 : 4;
         double f = 2 * o->half[c] / (lambda * loc[2]);
-        n[c] = (int)ceil(2 * half[c] * f * 4);
-        if (n[c] > 64) n[c] = 64;
+        double want = ceil(2 * half[c] * f * 4);
+        n[c] = want > cap ? cap : (int)want;
     }
     if (n[0] <= 1 && n[1] <= 1) return point;
     double m[2];

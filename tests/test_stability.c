@@ -126,6 +126,39 @@ static void paraxial(void)
                  err[0], flag[0]);
 }
 
+/* The box room's light: a point source 50 m away, 15 degrees off the
+ * aperture's normal. Paraxial about the normal, the gather is not the
+ * physics on the lit spot; the planner must say so. */
+static void tilted_source(void)
+{
+    double A = 1 * MM, lam = 550 * NM, Z = 20 * MM, t = 15 * DEG, zs = 50 * cos(t), xs = -50 * sin(t);
+    alf_gather_desc d = {0};
+    d.occ.u[0] = 1, d.occ.v[1] = 1;
+    d.occ.x = d.occ.y = (alf_tx_desc){.kind = ALF_TX_SLITS, .width = A};
+    d.src = (alf_source){.kind = ALF_SOURCE_POINT, .pos = {xs, 0, -zs}};
+    d.lambda = lam;
+    d.method = ALF_METHOD_SEPARABLE;
+    double c = Z * tan(t);
+    d.receivers.lo[0] = c - 0.7 * MM, d.receivers.hi[0] = c + 0.7 * MM;
+    d.receivers.lo[1] = -0.7 * MM, d.receivers.hi[1] = 0.7 * MM;
+    d.receivers.lo[2] = d.receivers.hi[2] = Z;
+    alf_gather *g;
+    alf_error e;
+    if (alf_gather_create(&d, &g, &e)) exit(1);
+    alf_rect2 r = {0, 0, A, A};
+    double peak = 0, err = 0;
+    for (int i = 0; i <= 40; i++) {
+        double X = c - 0.6 * MM + 1.2 * MM * i / 40;
+        double rs = alf_ref_rs(&r, 1, lam, xs, 0, zs, X, 0, Z, 0);
+        peak = fmax(peak, rs);
+        err = fmax(err, fabs(alf_gather_irradiance_local(g, X, 0, Z) - rs));
+    }
+    int flag = alf_gather_plan(g)->beyond_paraxial;
+    alf_gather_destroy(g);
+    check_report(err / peak > 1e-2 && flag, "source 15 deg off the normal: off Rayleigh-Sommerfeld, flagged",
+                 "error %.2e of peak on the lit spot, beyond_paraxial %d", err / peak, flag);
+}
+
 /* Float accumulation of a near-zone gather at a large sample count. */
 static void precision(void)
 {
@@ -235,6 +268,7 @@ int main(void)
     undersampled();
     near_zone();
     paraxial();
+    tilted_source();
     precision();
     angular_spectrum();
     progressive_partial();
