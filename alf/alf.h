@@ -181,7 +181,11 @@ typedef struct alf_gather_desc {
     double theta_max[2];    /* per axis, largest |theta2 - theta1| any receiver needs, if known
                                (0: from the box's corners, which overestimate tilted beams) */
     long receiver_count;    /* how many receivers will be asked, if known (0: unknown): a table
-                               larger than that is not built, direct gathers are cheaper */
+                               larger than that is not built, direct gathers are cheaper (unknown:
+                               a separable gather builds a far-field table of at most 8192 nodes) */
+    int far_field;          /* Fraunhofer shortcut per axis (see alf_axis_plan.far_field):
+                               0: the planner's choice, 1: forced (even past its bound; the
+                               plan says so), -1: never */
 } alf_gather_desc;
 
 /* The planner's choice for one axis. */
@@ -191,8 +195,18 @@ typedef struct alf_axis_plan {
     double fmax;            /* estimated local frequency, cycles per metre */
     int intervals;          /* support intervals sampled */
     int points;             /* point terms evaluated directly */
-    int table_n, table_nz;  /* ALF_METHOD_TABLE: nodes along X (or Y) and along 1/Z */
+    int table_n, table_nz;  /* ALF_METHOD_TABLE: nodes along X (or Y) and along 1/Z;
+                               far field: nodes along theta, and 1 */
     double probe_error;     /* the rule's error estimated at probe receivers, relative to peak (planner's count) */
+    /* Far field (Fraunhofer): with a plane wave at theta0, Ix = P((X - c)/Z - theta0) / (lambda Z),
+     * P(theta) = Int T(x, theta) dx (the power spectrum of t) tabulated once over the receivers'
+     * angles, O(1) a receiver. Chosen where far_field_error <= tol/4, for the separable and
+     * table methods (never brute), one level, plane waves, axes with a distributed part. */
+    int far_field;          /* 1: this axis uses it */
+    double fresnel_number;  /* N_F = (D/2)^2 / (lambda Zmin), D the pattern's span about its centre c */
+    double far_field_error; /* bound on the shortcut's error at Zmin, relative to the peak over the
+                               receivers (plane waves; INFINITY where t is not known to the planner,
+                               a sampled or borrowed transformer; 0 for a point source) */
 } alf_axis_plan;
 
 typedef struct alf_plan {
@@ -202,6 +216,7 @@ typedef struct alf_plan {
     double paraxial_limit;  /* rad, angle beyond which the paraxial model errs more than tol */
     double paraxial_error;  /* the model's estimate of the paraxial error over the receivers, /peak */
     int beyond_paraxial;    /* paraxial_error > max(tol, 1e-3) */
+    int far_field_beyond;   /* a forced far field whose far_field_error > max(tol, 1e-3) */
     char reason[1024];      /* one line: what was chosen and why */
 } alf_plan;
 

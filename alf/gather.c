@@ -5,7 +5,9 @@
  *   Ix(X, Z) = 1/(lambda Z) [ sum_i T(x_i, th(x_i)) dx_i + sum_k w_k(th(x_k)) + open ]
  * with th(x) = (X - x)/Z - theta1(x): midpoint samples over the distributed
  * part's support, point terms evaluated directly, and for an open axis the
- * delta lambda delta(th) integrated exactly (lambda Z_eff). */
+ * delta lambda delta(th) integrated exactly (lambda Z_eff). In the far field
+ * of a plane wave the planner may replace the sum by the Fraunhofer limit,
+ * one tabulated function of angle (plan_far, with its error bound). */
 #include "internal.h"
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,6 +16,10 @@
 /* A table larger than this (nodes per axis) is not built: the planner falls
  * back to the separable gather and says so. */
 #define TABLE_MAX_NODES (4L * 1024 * 1024)
+/* A far-field node costs one receiver's gather: a separable gather that
+ * does not know how many receivers it serves (receiver_count 0) builds no
+ * larger a far-field table than this, the receivers of a few frame rows. */
+#define FAR_NODES_UNCOUNTED 8192L
 #define MIN_SAMPLES_PER_INTERVAL 4
 #define MAX_LEVELS 8
 
@@ -36,6 +42,11 @@ typedef struct axis {
     int tn, tnz;           /* table nodes along X and along u = 1/Z */
     double tx0, tdx, tu0, tdu;
     double *tab;
+    /* Far field: P(theta) = sum_i T(x_i, theta) w_i at fth0 + j fdth,
+     * j < fn, read at theta = (X - fc)/Z - th0. */
+    int fn;
+    double fc, fth0, fdth;
+    double *ftab;
 } axis;
 
 struct alf_gather {
@@ -149,10 +160,25 @@ static double axis_table(const axis *a, double lambda, double X, double Z)
     return s;
 }
 
+/* Fraunhofer: Ix = P((X - c)/Z - theta0) / (lambda Z), P interpolated like
+ * the tables; outside its range the full gather. */
+static double axis_far(const axis *a, double lambda, double X, double Z)
+{
+    double uz = 1.0 / Z, f = ((X - a->fc) * uz - a->th0 - a->fth0) / a->fdth;
+    if (!(f >= 1.0 && f < (double)(a->fn - 2))) return axis_direct(a, lambda, X, Z);
+    int i = (int)f;
+    double w[4];
+    alf__cr_weights(f - i, w);
+    const double *p = a->ftab + (i - 1);
+    double s = w[0] * p[0] + w[1] * p[1] + w[2] * p[2] + w[3] * p[3];
+    return (s + points_sum(a, lambda, X, uz)) * uz / lambda;
+}
+
 double alf_gather_axis(const alf_gather *g, int axis_index, double X, double Z)
 {
     const axis *a = &g->ax[axis_index ? 1 : 0];
     if (!(Z > 0.0)) return 0.0;
+    if (a->ftab) return axis_far(a, g->lambda, X, Z);
     return a->tab ? axis_table(a, g->lambda, X, Z) : axis_direct(a, g->lambda, X, Z);
 }
 
@@ -212,6 +238,7 @@ void alf_gather_destroy(alf_gather *g)
         free(g->ax[k].x);
         free(g->ax[k].w);
         free(g->ax[k].tab);
+        free(g->ax[k].ftab);
     }
     free(g);
 }
@@ -471,16 +498,19 @@ static double nodes_per_period(double tol)
     return 2.0 * M_PI / cbrt(12.0 * tol);
 }
 
-static alf_result build_table(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gather_desc *d, int k,
-                              double tol, char *why, size_t whylen)
+/* Nodes of the X x 1/Z table: along X and along u = 1/Z, their steps and
+ * the first u. */
+typedef struct table_dims {
+    long tn, tnz;
+    double h, du, ulo, ppp;
+} table_dims;
+
+static void table_size(const alf_gather *g, const axis *a, const alf_gather_desc *d, int k, double tol,
+                       table_dims *t)
 {
     double l = g->lambda, Xlo = d->receivers.lo[k], Xhi = d->receivers.hi[k];
     double Zlo = d->receivers.lo[2], Zhi = d->receivers.hi[2];
     double span = alf_transformer_span(a->t);
-    if (a->n == 0 && a->npt == 0) {
-        snprintf(why, whylen, "open: exact, no table");
-        return ALF_OK;
-    }
     double ppp = nodes_per_period(tol);
     /* |Ix|'s band limit in X is span / (lambda Z); in u = 1/Z the phase
      * difference of two occluder points varies at span max|X - x| / lambda. */
@@ -501,6 +531,21 @@ static alf_result build_table(alf_gather *g, axis *a, alf_axis_plan *p, const al
         du = 1.0 / (fu * ppp);
         tnz = (long)ceil((uhi - ulo) / du) + 5;
     }
+    *t = (table_dims){tn, tnz, h, du, ulo, ppp};
+}
+
+static alf_result build_table(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gather_desc *d, int k,
+                              double tol, char *why, size_t whylen)
+{
+    double l = g->lambda, Xlo = d->receivers.lo[k];
+    if (a->n == 0 && a->npt == 0) {
+        snprintf(why, whylen, "open: exact, no table");
+        return ALF_OK;
+    }
+    table_dims td;
+    table_size(g, a, d, k, tol, &td);
+    long tn = td.tn, tnz = td.tnz;
+    double h = td.h, du = td.du, ulo = td.ulo, ppp = td.ppp;
     if ((double)tn * (double)tnz > (double)TABLE_MAX_NODES) {
         snprintf(why, whylen, "table would need %ld x %ld nodes (> %ld): separable gather used", tn, tnz,
                  TABLE_MAX_NODES);
@@ -535,6 +580,263 @@ static alf_result build_table(alf_gather *g, axis *a, alf_axis_plan *p, const al
     return ALF_OK;
 }
 
+/* ------------------------------------------------------------- far field
+ *
+ * Per axis, plane wave at theta0, pattern centred at c, y = x - c: the
+ * paraxial field is U(X) = A Int t(x) exp(-i kappa y) exp(i q(y)) dx with
+ * |A|^2 = 1/(lambda Z), kappa = 2 pi ((X - c)/Z - theta0)/lambda and
+ * q = pi y^2/(lambda Z) (the tilt is linear in x, so q does not depend on
+ * it). Dropping q leaves I_F = P(theta)/(lambda Z) with
+ * P(theta) = |Int t exp(-i 2 pi theta x/lambda) dx|^2 = Int T(x, theta) dx
+ * (integrate Eq. 3 over x), one function of theta = (X - c)/Z - theta0.
+ *
+ * The error. |U|^2 does not change when U is multiplied by exp(-i q0), so
+ * take q~ = q - q0 with q0 = <q>, the mean under |t|, instead of q. Write
+ * U/A = u_F + i V + R with u_F = Int t e^{-i kappa y}, V = Int t q~ e^{-i kappa y},
+ * |R| <= Int |t| q~^2 / 2 (from |e^{iq} - 1 - iq| <= q^2/2). With
+ * M0 = Int |t|, var = <q~^2> and dev = <|q~|> (means under |t|):
+ *  - t real and even about c (slits of equal widths placed symmetrically,
+ *    gratings, a rect): u_F and V are real, so the first-order term
+ *    2 Re(u_F* i V) vanishes and
+ *    |I - I_F| lambda Z <= 2 |u_F||R| + (|V| + |R|)^2 <= M0^2 [var + (dev + var/2)^2];
+ *  - any other t: |U/A - u_F| <= M0 dev, so
+ *    |I - I_F| lambda Z <= M0^2 (2 dev + dev^2).
+ * Relative to the peak Pk of P over the receivers' angles, both carry the
+ * factor M0^2 / Pk (1 for t >= 0 when theta = 0 is among them). With
+ * phi = pi (D/2)^2/(lambda Zmin), q = phi (y/(D/2))^2: a single rect has
+ * var = 4 phi^2/45 and dev = 4 phi/(9 sqrt 3) = 0.2566 phi, so the bound is
+ * 0.155 phi^2 + O(phi^3) (without the constant phase, (1/9 + 1/5) phi^2);
+ * two narrow slits far apart have q nearly constant over t, var and dev
+ * near 0, as they must: their far-field error is a common phase. Asymmetric
+ * or complex t (the lens): 2 dev ~ 0.51 phi for a rect, first order.
+ * tests/test_farfield.c measures it against the Fresnel integrals. */
+
+/* Moments of |t| about c in units of phi: var and dev of y^2 - <y^2>,
+ * y = (x - c)/(D/2), and M0 = Int |t| dx. known = 0: t is not known here
+ * (a sampled or borrowed transformer). */
+typedef struct far_moments {
+    int known, real_even;
+    double m0, var, dev;
+} far_moments;
+
+/* Int_l^r |y^2 - mu| dy, mu >= 0: pieces split where the sign turns. */
+static double abs_dev_piece(double l, double r, double mu)
+{
+    double cut[4] = {l, -sqrt(mu), sqrt(mu), r}, s = 0.0;
+    for (int i = 0; i < 3; i++) {
+        double p = fmax(l, cut[i]), q = fmin(r, cut[i + 1]);
+        if (q > p) s += fabs((q * q * q - p * p * p) / 3.0 - mu * (q - p));
+    }
+    return s;
+}
+
+/* n rects of width w at centres c0 + j s, uniform |t| = 1 on them. */
+static void rects_moments(int n, double w, double c0, double s, double c, double half, far_moments *mo)
+{
+    double len = 0.0, m2 = 0.0, m4 = 0.0, dev = 0.0;
+    for (int j = 0; j < n; j++) {
+        double l = (c0 + j * s - 0.5 * w - c) / half, r = (c0 + j * s + 0.5 * w - c) / half;
+        len += r - l;
+        m2 += (r * r * r - l * l * l) / 3.0;
+        m4 += (pow(r, 5) - pow(l, 5)) / 5.0;
+    }
+    double s1 = m2 / len;
+    for (int j = 0; j < n; j++) {
+        double l = (c0 + j * s - 0.5 * w - c) / half, r = (c0 + j * s + 0.5 * w - c) / half;
+        dev += abs_dev_piece(l, r, s1);
+    }
+    mo->known = 1;
+    mo->m0 = n * w;
+    mo->var = fmax(0.0, m4 / len - s1 * s1);
+    mo->dev = dev / len;
+}
+
+/* The moments from the desc the axis's transformer was made from; the
+ * sinusoidal grating's weight 1/2 + (m/2) cos by the gather's own samples,
+ * which resolve its pitch. */
+static void far_moments_of(const axis *a, const alf_tx_desc *td, double c, double half, far_moments *mo)
+{
+    memset(mo, 0, sizeof *mo);
+    if (!a->own || !(half > 0.0)) return;
+    switch (td->kind) {
+    case ALF_TX_SLITS: {
+        int n = td->count > 1 ? td->count : 1;
+        double s = n > 1 ? td->separation : 0.0;
+        rects_moments(n, td->width, td->center - 0.5 * (n - 1) * s, s, c, half, mo);
+        mo->real_even = 1;
+        return;
+    }
+    case ALF_TX_BIN_GRATING: {
+        /* the transformer's slits: floor(W/p) of width duty p at pitch p */
+        int n = (int)floor(td->width / td->pitch + 1e-9);
+        rects_moments(n, td->duty * td->pitch, td->center - 0.5 * (n - 1) * td->pitch, td->pitch, c, half, mo);
+        mo->real_even = 1;
+        return;
+    }
+    case ALF_TX_LENS:
+        rects_moments(1, td->width, td->center, 0.0, c, half, mo);
+        return;
+    case ALF_TX_SIN_GRATING: {
+        double m0 = 0.0, m2 = 0.0, m4 = 0.0, dev = 0.0;
+        for (int pass = 0; pass < 2; pass++)
+            for (int i = 0; i < a->n; i++) {
+                double wt = (0.5 + 0.5 * td->modulation * cos(2.0 * M_PI * (a->x[i] - td->center) / td->pitch)) * a->w[i];
+                double y2 = (a->x[i] - c) * (a->x[i] - c) / (half * half);
+                if (pass == 0) {
+                    m0 += wt;
+                    m2 += wt * y2;
+                    m4 += wt * y2 * y2;
+                } else {
+                    dev += wt * fabs(y2 - m2 / m0);
+                }
+            }
+        if (!(m0 > 0.0)) return;
+        mo->known = 1;
+        mo->real_even = 1;
+        mo->m0 = m0;
+        mo->var = fmax(0.0, m4 / m0 - (m2 / m0) * (m2 / m0));
+        mo->dev = dev / m0;
+        return;
+    }
+    default: return;
+    }
+}
+
+/* The bound above at phase phi, times ratio = M0^2 / Pk. */
+static double far_bound(const far_moments *mo, double phi, double ratio)
+{
+    if (!mo->known || !(ratio < INFINITY)) return INFINITY;
+    double v = phi * phi * mo->var, e = phi * mo->dev;
+    double b = mo->real_even ? v + (e + 0.5 * v) * (e + 0.5 * v) : e * (2.0 + e);
+    return b * ratio;
+}
+
+/* Decides the far-field shortcut for one axis and builds its table of P
+ * over the receivers' theta = (X - c)/Z - theta0 (the box's corners, within
+ * the caller's theta_max). The error budget: the approximation tol/4, the
+ * planner's rule tol/2, Catmull-Rom tol/4 at the finest period of P,
+ * lambda/D (the autocorrelation of t reaches |s| <= D). */
+static alf_result plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gather_desc *d, int k, double tol,
+                           char *why, size_t whylen)
+{
+    const char *an = k ? "y" : "x";
+    const alf_interval *iv;
+    int niv = alf_transformer_support(a->t, &iv);
+    if (niv == 0 || a->n == 0) {
+        snprintf(why, whylen, "%s far field n/a (no distributed part)", an);
+        return ALF_OK;
+    }
+    double l = g->lambda, c = 0.5 * (iv[0].lo + iv[niv - 1].hi), half = 0.5 * (iv[niv - 1].hi - iv[0].lo);
+    double Xlo = d->receivers.lo[k], Xhi = d->receivers.hi[k], Zlo = d->receivers.lo[2], Zhi = d->receivers.hi[2];
+    double ftol = 0.25 * tol, flimit = tol > 1e-3 ? tol : 1e-3;
+    p->fresnel_number = half * half / (l * Zlo);
+    const char *no = d->far_field < 0 ? "off by request"
+                     : g->method == ALF_METHOD_BRUTE ? "not with the brute method (the paper's loop, the reference)"
+                     : g->levels > 1 ? "not with progressive levels"
+                     : a->psrc ? "not for a point source (plane waves only)" : NULL;
+    if (a->psrc) {
+        snprintf(why, whylen, "%s far field %s: N_F %.3g", an, no, p->fresnel_number);
+        return ALF_OK;
+    }
+    double phi = M_PI * p->fresnel_number;
+    far_moments mo;
+    far_moments_of(a, k ? &d->occ.y : &d->occ.x, c, half, &mo);
+    /* M0^2 >= Pk: the bound can only grow once the table shows the peak */
+    p->far_field_error = far_bound(&mo, phi, 1.0);
+    if (no) {
+        snprintf(why, whylen, "%s far field %s: N_F %.3g, bound %.2g", an, no, p->fresnel_number, p->far_field_error);
+        return ALF_OK;
+    }
+    int force = d->far_field > 0;
+    if (!force && !(p->far_field_error <= ftol)) {
+        if (mo.known)
+            snprintf(why, whylen, "%s near/intermediate zone: N_F=%.3g, bound %.2g > tol/4 = %.2g", an,
+                     p->fresnel_number, p->far_field_error, ftol);
+        else
+            snprintf(why, whylen, "%s near/intermediate zone: N_F=%.3g, far-field bound unknown (t not known here)",
+                     an, p->fresnel_number);
+        return ALF_OK;
+    }
+    double tlo = INFINITY, thi = -INFINITY, Xv[2] = {Xlo, Xhi}, Zv[2] = {Zlo, Zhi};
+    for (int i = 0; i < 2; i++)
+        for (int j = 0; j < 2; j++) {
+            double th = (Xv[i] - c) / Zv[j] - a->th0;
+            tlo = fmin(tlo, th);
+            thi = fmax(thi, th);
+        }
+    double hint = d->theta_max[k];
+    if (hint > 0.0 && fmax(tlo, -hint) <= fmin(thi, hint)) {
+        tlo = fmax(tlo, -hint);
+        thi = fmin(thi, hint);
+    }
+    double ppp = nodes_per_period(ftol), dth = l / (2.0 * half) / ppp;
+    double nodes = ceil((thi - tlo) / dth) + 5.0;
+    const char *cost = NULL;
+    char costbuf[160];
+    if (nodes > (double)TABLE_MAX_NODES) {
+        snprintf(costbuf, sizeof costbuf, "its table would need %.0f nodes (> %ld)", nodes, TABLE_MAX_NODES);
+        cost = costbuf;
+    } else if (!force && d->receiver_count > 0 && nodes > (double)d->receiver_count) {
+        snprintf(costbuf, sizeof costbuf, "its table of %.0f nodes exceeds the %ld receivers", nodes,
+                 d->receiver_count);
+        cost = costbuf;
+    } else if (!force && d->receiver_count <= 0 && g->method == ALF_METHOD_SEPARABLE &&
+               nodes > (double)FAR_NODES_UNCOUNTED) {
+        snprintf(costbuf, sizeof costbuf,
+                 "its table of %.0f nodes exceeds the %ld a separable gather builds for an unknown receiver count",
+                 nodes, FAR_NODES_UNCOUNTED);
+        cost = costbuf;
+    } else if (!force && g->method == ALF_METHOD_TABLE) {
+        table_dims td;
+        table_size(g, a, d, k, tol, &td);
+        if ((double)td.tn * (double)td.tnz <= nodes) {
+            snprintf(costbuf, sizeof costbuf, "the exact X x 1/Z table (%ld x %ld) is no larger than its %.0f nodes",
+                     td.tn, td.tnz, nodes);
+            cost = costbuf;
+        }
+    }
+    if (cost) {
+        snprintf(why, whylen, "%s far field%s not used: N_F %.3g, bound %.2g, but %s", an, force ? " (forced)" : "",
+                 p->fresnel_number, p->far_field_error, cost);
+        return ALF_OK;
+    }
+    long fn = (long)nodes;
+    double *tab = malloc(sizeof *tab * (size_t)fn);
+    if (!tab) return ALF_ERR_ALLOC;
+    double th0 = tlo - 2.0 * dth;
+    /* Z = infinity: theta no longer depends on x; each node independent. */
+#pragma omp parallel for schedule(static)
+    for (long j = 0; j < fn; j++) {
+        double th = th0 + (double)j * dth, s = 0.0;
+        for (int i = 0; i < a->n; i++) s += alf_transformer_eval(a->t, a->x[i], th) * a->w[i];
+        tab[j] = s;
+    }
+    double pk = 0.0;
+    for (long j = 2; j < fn - 2; j++) pk = fmax(pk, tab[j]);
+    p->far_field_error = far_bound(&mo, phi, pk > 0.0 ? mo.m0 * mo.m0 / pk : INFINITY);
+    if (!force && !(p->far_field_error <= ftol)) {
+        free(tab);
+        snprintf(why, whylen, "%s near/intermediate zone: N_F=%.3g, bound %.2g (of the receivers' peak) > tol/4 = %.2g",
+                 an, p->fresnel_number, p->far_field_error, ftol);
+        return ALF_OK;
+    }
+    a->ftab = tab;
+    a->fn = (int)fn;
+    a->fc = c;
+    a->fth0 = th0;
+    a->fdth = dth;
+    p->far_field = 1;
+    p->table_n = a->fn;
+    p->table_nz = 1;
+    int beyond = !(p->far_field_error <= flimit);
+    if (beyond) g->plan.far_field_beyond = 1;
+    snprintf(why, whylen, "%s far field%s: N_F %.3g, bound %.2g %s %s %.2g: 1D table of %d nodes over theta [%.4g, %.4g] "
+             "(%.0f per lambda/D)",
+             an, beyond ? " FORCED BEYOND ITS RANGE" : force ? " (forced)" : "", p->fresnel_number,
+             p->far_field_error, beyond ? ">" : "<=", beyond ? "max(tol, 1e-3)" : force ? "max(tol, 1e-3)" : "tol/4",
+             beyond || force ? flimit : ftol, a->fn, tlo, thi, ppp);
+    return ALF_OK;
+}
 
 alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_error *err)
 {
@@ -650,10 +952,16 @@ alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_err
                                   alf_paraxial_error_model(span, feat, d->lambda, ang, outside));
     g->plan.beyond_paraxial = g->plan.paraxial_error > ptol;
 
-    char why[2][160] = {"", ""};
+    char why[2][160] = {"", ""}, far[2][240] = {"", ""};
+    for (int k = 0; k < 2; k++)
+        if ((r = plan_far(g, &g->ax[k], k ? &g->plan.y : &g->plan.x, d, k, tol, far[k], sizeof far[k]))) {
+            r = alf__fail(err, r, "gather: out of memory for the far-field table");
+            goto fail;
+        }
     if (d->method == ALF_METHOD_TABLE)
         for (int k = 0; k < 2; k++)
-            if ((r = build_table(g, &g->ax[k], k ? &g->plan.y : &g->plan.x, d, k, tol, why[k], sizeof why[k])))
+            if (!g->ax[k].ftab &&
+                (r = build_table(g, &g->ax[k], k ? &g->plan.y : &g->plan.x, d, k, tol, why[k], sizeof why[k])))
                 goto fail;
 
     snprintf(g->plan.reason, sizeof g->plan.reason,
@@ -666,6 +974,8 @@ alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_err
                         : "planner's count, Nyquist x margin",
              g->plan.max_angle * 180.0 / M_PI, g->plan.paraxial_limit * 180.0 / M_PI, ptol,
              g->plan.beyond_paraxial ? " (BEYOND PARAXIAL RANGE)" : "");
+    size_t used = strlen(g->plan.reason);
+    snprintf(g->plan.reason + used, sizeof g->plan.reason - used, "; %s; %s", far[0], far[1]);
     *out = g;
     return ALF_OK;
 fail:

@@ -321,6 +321,8 @@ static void test_methods(void)
     d.occ.x.count = 2;
     d.occ.x.separation = sep;
     set_box(&d, -20 * MM, 20 * MM, -20 * MM, 20 * MM, Z, Z);
+    /* the factorisation itself: no far-field shortcut on the 0.035 mm axis */
+    d.far_field = -1;
     alf_gather *g[3];
     for (int m = 0; m < 3; m++) {
         d.method = (alf_method)m;

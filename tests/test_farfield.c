@@ -1,0 +1,367 @@
+/* test_farfield.c - the gather's far-field (Fraunhofer) shortcut against the
+ * Fresnel-integral reference (alf_ref_slits_1d, which knows nothing of the
+ * ALF path): where the planner takes it, what it costs in accuracy, that its
+ * bound holds and is not vacuous, and where it must not be used. */
+#include "alf.h"
+#include "check.h"
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define MM 1e-3
+#define NM 1e-9
+#define NX 2001
+
+/* Slits along x (y open), plane wave tilted by th0 in x, receivers on the
+ * plane Z over [X0, X1]. */
+typedef struct setup {
+    alf_tx_kind kind;
+    double width, sep, pitch, duty;
+    int count;
+    double lambda, th0, X0, X1, Z0, Z1;
+    double modulation, focal;   /* SIN_GRATING, LENS */
+} setup;
+
+static alf_gather_desc desc_of(const setup *s, alf_method m, double tol, int far)
+{
+    alf_gather_desc d = {0};
+    d.occ.u[0] = 1;
+    d.occ.v[1] = 1;
+    d.occ.x.kind = s->kind;
+    d.occ.x.width = s->width;
+    d.occ.x.separation = s->sep;
+    d.occ.x.count = s->count;
+    d.occ.x.pitch = s->pitch;
+    d.occ.x.duty = s->duty;
+    d.occ.x.modulation = s->modulation;
+    d.occ.x.focal = s->focal;
+    d.occ.y.kind = ALF_TX_OPEN;
+    d.src.kind = ALF_SOURCE_PLANE;
+    d.src.dir[0] = s->th0;
+    d.src.dir[2] = 1;
+    d.lambda = s->lambda;
+    d.method = m;
+    d.tol = tol;
+    d.far_field = far;
+    d.receivers.lo[0] = s->X0, d.receivers.hi[0] = s->X1;
+    d.receivers.lo[2] = s->Z0, d.receivers.hi[2] = s->Z1 > s->Z0 ? s->Z1 : s->Z0;
+    return d;
+}
+
+/* A gather every check here needs: if it cannot be made, that is the
+ * failure to report, and nothing after it can run. */
+static alf_gather *make(const alf_gather_desc *d)
+{
+    alf_gather *g = NULL;
+    alf_error e;
+    if (alf_gather_create(d, &g, &e) != ALF_OK) {
+        check_true("gather created", 0, e.msg);
+        exit(check_summary("test_farfield"));
+    }
+    return g;
+}
+
+/* The slits of the setup as the reference wants them. */
+static int slits_of(const setup *s, alf_slit *sl, int max)
+{
+    int n = 1;
+    double w = s->width, step = 0;
+    if (s->kind == ALF_TX_SLITS) {
+        n = s->count > 1 ? s->count : 1;
+        step = s->sep;
+    } else {
+        n = (int)floor(s->width / s->pitch + 1e-9);
+        w = s->duty * s->pitch;
+        step = s->pitch;
+    }
+    if (n > max) n = max;
+    for (int i = 0; i < n; i++) sl[i] = (alf_slit){(i - 0.5 * (n - 1)) * step, w};
+    return n;
+}
+
+static double ref_at(const setup *s, double Z, double X)
+{
+    alf_slit sl[64];
+    int n = slits_of(s, sl, 64);
+    return alf_ref_slits_1d(sl, n, s->lambda, Z, 0, 0, s->th0, X);
+}
+
+/* Largest |gather - reference| over NX receivers on the plane Z, relative to
+ * the reference's peak there (or, with far_peak, to the gather's own peak:
+ * the far-field bound is stated relative to the far-field pattern's). */
+static double err_vs_ref(const alf_gather *g, const setup *s, double Z, int far_peak)
+{
+    double worst = 0, pr = 0, pg = 0;
+    for (int i = 0; i < NX; i++) {
+        double X = s->X0 + (s->X1 - s->X0) * i / (NX - 1), a = alf_gather_axis(g, 0, X, Z), b = ref_at(s, Z, X);
+        worst = fmax(worst, fabs(a - b));
+        pr = fmax(pr, b);
+        pg = fmax(pg, a);
+    }
+    return worst / (far_peak ? pg : pr);
+}
+
+/* Half the pattern's span D/2, for N_F = (D/2)^2 / (lambda Z). */
+static double half_span(const setup *s)
+{
+    if (s->kind == ALF_TX_SIN_GRATING || s->kind == ALF_TX_LENS) return 0.5 * s->width;
+    alf_slit sl[64];
+    int n = slits_of(s, sl, 64);
+    return 0.5 * (sl[n - 1].center - sl[0].center + sl[0].width);
+}
+
+/* A setup at Fresnel number nf, receivers over `lobes` far-field lobes of
+ * width lambda/feature either side of the beam's centre. */
+static setup at_fresnel(setup s, double nf, double feature, double lobes)
+{
+    double h = half_span(&s);
+    s.Z0 = s.Z1 = h * h / (s.lambda * nf);
+    double c = s.th0 * s.Z0, w = lobes * s.lambda * s.Z0 / feature;
+    s.X0 = c - w, s.X1 = c + w;
+    return s;
+}
+
+static const setup SLIT = {.kind = ALF_TX_SLITS, .width = 0.1 * MM, .count = 1, .lambda = 500 * NM};
+static const setup YOUNG = {.kind = ALF_TX_SLITS, .width = 0.035 * MM, .sep = 0.2 * MM, .count = 2, .lambda = 550 * NM};
+static const setup GRATING = {.kind = ALF_TX_BIN_GRATING, .width = 0.5 * MM, .pitch = 0.05 * MM, .duty = 0.3,
+                              .lambda = 600 * NM};
+
+/* ------------------------------------------- 1. the planner takes it */
+
+static void auto_case(const char *name, setup s, double nf, double feature, double lobes, double tol)
+{
+    s = at_fresnel(s, nf, feature, lobes);
+    alf_gather_desc d = desc_of(&s, ALF_METHOD_SEPARABLE, tol, 0);
+    alf_gather *g = make(&d);
+    const alf_plan *p = alf_gather_plan(g);
+    double e = err_vs_ref(g, &s, s.Z0, 0);
+    /* alf_gather_irradiance_local goes through it too (y is open: Iy = 1) */
+    double X = 0.3 * s.X0 + 0.7 * s.X1, d3 = fabs(alf_gather_irradiance_local(g, X, 0, s.Z0) - alf_gather_axis(g, 0, X, s.Z0));
+    char msg[256], lab[128];
+    snprintf(msg, sizeof msg, "far_field %d, N_F %.3g, bound %.2e, %d nodes, 3D - axis %.1e", p->x.far_field,
+             p->x.fresnel_number, p->x.far_field_error, p->x.table_n, d3);
+    snprintf(lab, sizeof lab, "1 %s: auto takes the far field", name);
+    check_true(lab, p->x.far_field == 1 && p->x.table_nz == 1 && p->x.table_n > 0 && d3 == 0 &&
+                        strstr(p->reason, "far field: ") && strstr(p->reason, "1D table of"),
+               msg);
+    snprintf(lab, sizeof lab, "1 %s: vs Fresnel integrals / peak (tol %.0e)", name, tol);
+    check_le(lab, e, tol);
+    alf_gather_destroy(g);
+}
+
+static void test_auto(void)
+{
+    setup tilt = SLIT, ytilt = YOUNG;
+    tilt.th0 = 3e-3;
+    ytilt.th0 = -2e-3;
+    auto_case("slit N_F 1e-3", SLIT, 1e-3, SLIT.width, 6, 1e-4);
+    auto_case("slit N_F 1e-2 tol 1e-3", SLIT, 1e-2, SLIT.width, 6, 1e-3);
+    auto_case("slit N_F 3e-3 tilted 3 mrad", tilt, 3e-3, SLIT.width, 6, 1e-4);
+    auto_case("Young N_F 5e-3", YOUNG, 5e-3, YOUNG.width, 2, 1e-4);
+    auto_case("Young N_F 1e-2 tilted -2 mrad", ytilt, 1e-2, YOUNG.width, 2, 2e-4);
+    auto_case("grating N_F 2e-3", GRATING, 2e-3, GRATING.pitch, 3.5, 1e-4);
+
+    /* receivers over a range of Z: the 1D table replaces the X x 1/Z one */
+    setup s = at_fresnel(SLIT, 2e-3, SLIT.width, 6);
+    s.Z1 = 3 * s.Z0;
+    alf_gather_desc d = desc_of(&s, ALF_METHOD_TABLE, 1e-4, 0);
+    alf_gather *g = make(&d);
+    const alf_plan *p = alf_gather_plan(g);
+    double worst = 0;
+    for (int k = 0; k < 5; k++) {
+        double Z = s.Z0 + (s.Z1 - s.Z0) * k / 4;
+        worst = fmax(worst, err_vs_ref(g, &s, Z, 0));
+    }
+    char msg[160];
+    snprintf(msg, sizeof msg, "far_field %d, %d x %d nodes", p->x.far_field, p->x.table_n, p->x.table_nz);
+    check_true("1 slit Z in [Z0, 3 Z0], table method: far field", p->x.far_field == 1 && p->x.table_nz == 1, msg);
+    check_le("1 slit Z in [Z0, 3 Z0]: vs Fresnel / peak, 5 planes", worst, 1e-4);
+    alf_gather_destroy(g);
+}
+
+/* ------------------------------------- 2. the bound holds, and is real */
+
+static void test_bound(void)
+{
+    const double nfs[] = {0.01, 0.03, 0.1, 0.2};
+    /* tol well below the bound, so that what is measured is the far field's
+     * own error (the grating's many intervals make 1e-5 slow: 1e-4 from 0.03) */
+    struct { const char *name; setup s; double feature, lobes, tol, nf_min; } cases[] = {
+        {"slit", SLIT, SLIT.width, 6, 1e-5, 0},
+        {"slit tilted 5 mrad", SLIT, SLIT.width, 6, 1e-5, 0},
+        {"Young", YOUNG, YOUNG.width, 2, 1e-5, 0},
+        {"grating 10 x 0.015 mm", GRATING, GRATING.pitch, 3.5, 1e-4, 0.03},
+    };
+    cases[1].s.th0 = 5e-3;
+    double tightest = 0;
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++)
+        for (size_t k = 0; k < sizeof nfs / sizeof nfs[0]; k++) {
+            if (nfs[k] < cases[c].nf_min) continue;
+            setup s = at_fresnel(cases[c].s, nfs[k], cases[c].feature, cases[c].lobes);
+            alf_gather_desc d = desc_of(&s, ALF_METHOD_SEPARABLE, cases[c].tol, 1);
+            alf_gather *g = make(&d);
+            const alf_plan *p = alf_gather_plan(g);
+            double e = err_vs_ref(g, &s, s.Z0, 1), b = p->x.far_field_error;
+            char lab[128];
+            snprintf(lab, sizeof lab, "2 %s N_F %.2g: measured <= bound (ratio %.2f)", cases[c].name,
+                     p->x.fresnel_number, e / b);
+            check_report(p->x.far_field == 1 && e <= b, lab, "%.3e <= %.3e", e, b);
+            if (c < 2) tightest = fmax(tightest, e / b);
+            alf_gather_destroy(g);
+        }
+    check_report(tightest >= 0.05, "2 slit: the bound is an estimate (max measured / bound)", "%.3f >= 0.05",
+                 tightest);
+}
+
+/* ---------------------------------------------- 3. pushed past its limit */
+
+static void test_beyond(void)
+{
+    setup s = at_fresnel(SLIT, 0.5, SLIT.width, 6);
+    double tol = 1e-3;
+    alf_gather_desc d = desc_of(&s, ALF_METHOD_SEPARABLE, tol, 1);
+    alf_gather *g = make(&d);
+    const alf_plan *p = alf_gather_plan(g);
+    double e = err_vs_ref(g, &s, s.Z0, 0);
+    printf("     forced: %s\n", p->reason);
+    check_report(e > 30 * tol, "3 forced far field at N_F 0.5: error / peak vs Fresnel", "%.3e > 30 tol = %.1e", e,
+                 30 * tol);
+    check_true("3 forced: plan flags far_field_beyond and says why",
+               p->x.far_field == 1 && p->far_field_beyond && strstr(p->reason, "BEYOND") &&
+                   p->x.far_field_error > fmax(tol, 1e-3),
+               p->reason);
+    alf_gather_destroy(g);
+
+    d.far_field = 0;
+    g = make(&d);
+    p = alf_gather_plan(g);
+    e = err_vs_ref(g, &s, s.Z0, 0);
+    char msg[160];
+    snprintf(msg, sizeof msg, "far_field %d, beyond %d, N_F %.3g, bound %.2g", p->x.far_field, p->far_field_beyond,
+             p->x.fresnel_number, p->x.far_field_error);
+    check_true("3 auto at N_F 0.5 declines the far field", p->x.far_field == 0 && !p->far_field_beyond &&
+                   strstr(p->reason, "near/intermediate zone: N_F=0.5"), msg);
+    check_le("3 auto at N_F 0.5: error / peak vs Fresnel", e, tol);
+    alf_gather_destroy(g);
+}
+
+/* ----------------------------------------------- 4. where it is never used */
+
+static int same_bits(const alf_gather *a, const alf_gather *b, const setup *s, int use3d)
+{
+    for (int i = 0; i < 257; i++) {
+        double X = s->X0 + (s->X1 - s->X0) * i / 256;
+        double va = use3d ? alf_gather_irradiance_local(a, X, 0, s->Z0) : alf_gather_axis(a, 0, X, s->Z0);
+        double vb = use3d ? alf_gather_irradiance_local(b, X, 0, s->Z0) : alf_gather_axis(b, 0, X, s->Z0);
+        if (memcmp(&va, &vb, sizeof va)) return 0;
+    }
+    return 1;
+}
+
+static void test_never(void)
+{
+    setup s = at_fresnel(SLIT, 1e-3, SLIT.width, 6);
+    struct { const char *name; alf_method m; int levels, point; } cases[] = {
+        {"brute", ALF_METHOD_BRUTE, 0, 0},
+        {"levels 3", ALF_METHOD_SEPARABLE, 3, 0},
+        {"point source", ALF_METHOD_SEPARABLE, 0, 1},
+        {"point source, table", ALF_METHOD_TABLE, 0, 1},
+    };
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
+        alf_gather *g[3];
+        for (int f = -1; f <= 1; f++) {
+            alf_gather_desc d = desc_of(&s, cases[c].m, 1e-4, f);
+            d.levels = cases[c].levels;
+            if (cases[c].point) {
+                d.src.kind = ALF_SOURCE_POINT;
+                d.src.pos[2] = -1e3;
+            }
+            g[f + 1] = make(&d);
+        }
+        const alf_plan *pa = alf_gather_plan(g[1]), *pf = alf_gather_plan(g[2]);
+        char lab[128], msg[160];
+        snprintf(lab, sizeof lab, "4 %s: neither auto nor forced takes it", cases[c].name);
+        snprintf(msg, sizeof msg, "auto %d, forced %d, N_F %.3g", pa->x.far_field, pf->x.far_field, pa->x.fresnel_number);
+        check_true(lab, pa->x.far_field == 0 && pf->x.far_field == 0 && !pf->far_field_beyond, msg);
+        snprintf(lab, sizeof lab, "4 %s: auto and forced equal never, bit for bit", cases[c].name);
+        check_true(lab, same_bits(g[0], g[1], &s, 1) && same_bits(g[0], g[2], &s, 1), "257 receivers");
+        for (int f = 0; f < 3; f++) alf_gather_destroy(g[f]);
+    }
+    /* where auto declines, the gather is the one it always was */
+    setup n = at_fresnel(YOUNG, 0.05, YOUNG.width, 2);
+    alf_gather_desc d = desc_of(&n, ALF_METHOD_SEPARABLE, 1e-4, 0);
+    alf_gather *a = make(&d);
+    d.far_field = -1;
+    alf_gather *b = make(&d);
+    check_true("4 Young N_F 0.05: auto declines, equals never bit for bit",
+               alf_gather_plan(a)->x.far_field == 0 && same_bits(a, b, &n, 0), alf_gather_plan(a)->reason);
+    alf_gather_destroy(a);
+    alf_gather_destroy(b);
+    /* a borrowed transformer: t unknown here, so no bound and no auto */
+    alf_transformer *t;
+    alf_error e;
+    if (alf_transformer_create(&(alf_tx_desc){.kind = ALF_TX_SLITS, .width = SLIT.width}, SLIT.lambda, &t, &e)) {
+        printf("transformer: %s\n", e.msg);
+        exit(1);
+    }
+    d = desc_of(&s, ALF_METHOD_SEPARABLE, 1e-4, 0);
+    d.tx = t;
+    a = make(&d);
+    char msg[160];
+    snprintf(msg, sizeof msg, "far_field %d, bound %g", alf_gather_plan(a)->x.far_field,
+             alf_gather_plan(a)->x.far_field_error);
+    check_true("4 borrowed transformer: bound unknown, auto declines",
+               alf_gather_plan(a)->x.far_field == 0 && isinf(alf_gather_plan(a)->x.far_field_error), msg);
+    alf_gather_destroy(a);
+    alf_transformer_destroy(t);
+}
+
+/* ------------------------------------ 5. shortcut vs the full gather */
+
+static void test_consistency(void)
+{
+    /* a sinusoidal grating (t >= 0, even: second order) and a weak lens
+     * (complex t: the first-order bound) beside the slit */
+    setup sg = {.kind = ALF_TX_SIN_GRATING, .width = 0.5 * MM, .pitch = 0.05 * MM, .lambda = 600 * NM, .modulation = 0.8};
+    setup ln = {.kind = ALF_TX_LENS, .width = 0.2 * MM, .lambda = 500 * NM, .focal = 10.0};
+    struct { const char *name; setup s; double nf, feature, lobes; } cases[] = {
+        {"slit", SLIT, 1e-3, SLIT.width, 6},
+        {"slit", SLIT, 1e-2, SLIT.width, 6},
+        {"slit", SLIT, 0.1, SLIT.width, 6},
+        {"sin grating m 0.8", sg, 0.03, sg.pitch, 1.5},
+        {"lens f 10 m", ln, 0.03, ln.width, 4},
+    };
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        setup s = at_fresnel(cases[k].s, cases[k].nf, cases[k].feature, cases[k].lobes);
+        double tol = 1e-5;
+        alf_gather_desc d = desc_of(&s, ALF_METHOD_SEPARABLE, tol, 1);
+        alf_gather *f = make(&d);
+        d.far_field = -1;
+        alf_gather *n = make(&d);
+        double worst = 0, pk = 0;
+        for (int i = 0; i < NX; i++) {
+            double X = s.X0 + (s.X1 - s.X0) * i / (NX - 1), a = alf_gather_axis(f, 0, X, s.Z0);
+            worst = fmax(worst, fabs(a - alf_gather_axis(n, 0, X, s.Z0)));
+            pk = fmax(pk, a);
+        }
+        double b = alf_gather_plan(f)->x.far_field_error;
+        char lab[128];
+        snprintf(lab, sizeof lab, "5 %s N_F %.0e: |far - separable| / peak <= bound + tol", cases[k].name,
+                 cases[k].nf);
+        check_report(alf_gather_plan(f)->x.far_field == 1 && worst / pk <= b + tol, lab, "%.3e <= %.3e + %.0e",
+                     worst / pk, b, tol);
+        alf_gather_destroy(f);
+        alf_gather_destroy(n);
+    }
+}
+
+int main(void)
+{
+    printf("far-field shortcut of the ALF gather vs Fresnel integrals\n");
+    test_auto();
+    test_bound();
+    test_beyond();
+    test_never();
+    test_consistency();
+    return check_summary("test_farfield");
+}
