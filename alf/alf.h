@@ -289,6 +289,43 @@ double alf_srgb_encode(double linear);
 /* CIE 1976 L*a*b* colour difference of two linear sRGB colours (D65 white). */
 double alf_delta_e76(const double rgb_a[3], const double rgb_b[3]);
 
+/* How many wavelengths white light needs at some receivers: the colour
+ * convergence test of physics.md section 7. Each count tried (tried[],
+ * ascending from 3) renders probe receivers with the separable gather at
+ * every wavelength of alf_spectrum_make(count, lo_nm, hi_nm) and is compared
+ * with alf_spectrum_make(reference_n = 31, ...) by CIE76 Delta E, every
+ * colour scaled by the reference's brightest channel over the probes (as
+ * auto exposure scales a frame) and clamped below at 0. The choice is the
+ * smallest count whose worst Delta E is <= max_delta_e; when none below 31
+ * is, 31, and the reason also gives 31 against 61. Counts that cannot be
+ * white-balanced over the range are skipped and named in the reason.
+ * Probes: a grid over the box at its nearest, middle and farthest Z (once if
+ * they coincide), 4 points per finest fringe period lambda Z / span along X
+ * and Y (the shortest wavelength, the nearest Z), 17 to 513 points per axis,
+ * odd, ends included; a capped axis is said in the reason (coarser probes
+ * miss the worst colours: at 2 a period Young's 7-count Delta E reads 30 %
+ * low). */
+typedef struct alf_spectrum_choice {
+    int n;                          /* the count chosen */
+    int reference_n;                /* 31 */
+    int ntried;
+    int tried[12];                  /* counts tested, ascending */
+    double delta_e[12];             /* worst CIE76 Delta E over the probe receivers of each count against the reference */
+    double delta_e_7;               /* 7 against 31, always reported (NaN if 7 cannot be white-balanced) */
+    double max_delta_e;             /* the threshold used */
+    int probes;                     /* probe receivers evaluated */
+    char reason[256];               /* one line: chose n because ... */
+} alf_spectrum_choice;
+
+/* d: occluder, source, receivers box, tol, samples and theta_max as for a
+ * gather; d->lambda, method and levels are ignored; d->tx and d->ty must be
+ * NULL (transformers are per wavelength). max_delta_e <= 0: 2.3, one
+ * just-noticeable difference. On an error *out is left as it was. Costs
+ * 137 separable gathers (198 when 31 is chosen), each at the probes' X and
+ * Y: Young's 200 mm screen about 1 s. */
+alf_result alf_spectrum_choose(const alf_gather_desc *d, double lo_nm, double hi_nm, double max_delta_e,
+                               alf_spectrum_choice *out, alf_error *err);
+
 /* -------------------------------------------------- Fourier-optics reference
  * Written independently of the ALF path, to validate it. */
 

@@ -1,10 +1,11 @@
 /* spectrum.c - wavelengths, CIE 1931 colour matching and sRGB (physics.md
  * section 7). No tables: the CMFs are an analytic fit and the sRGB matrices
  * follow from the standard's primaries. */
-#include "alf.h"
+#include "internal.h"
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 /* ------------------------------------------------ colour matching */
@@ -193,4 +194,290 @@ void alf_spectrum_resolve(const alf_spectrum *s, const double *irradiance, doubl
     rgb[0] = rgb[1] = rgb[2] = 0.0;
     for (int i = 0; i < s->n; i++)
         for (int c = 0; c < 3; c++) rgb[c] += s->weight[i][c] * irradiance[i];
+}
+
+/* ------------------------------------------- how many wavelengths */
+
+/* Counts tried against the reference, ascending (white needs three: fewer
+ * cannot be balanced over the visible), and the check of the reference. */
+static const int choose_counts[] = { 3, 4, 5, 7, 9, 11, 15, 21 };
+#define CHOOSE_NCOUNTS ((int)(sizeof choose_counts / sizeof choose_counts[0]))
+#define CHOOSE_REF 31
+#define CHOOSE_CHECK 61
+#define CHOOSE_DEFAULT_DE 2.3
+/* Probes per finest fringe period (at 2 Young's worst Delta E of 7 reads
+ * 30 % low, at 4 within 3 % of 16), and per axis: odd, so that a box centred
+ * on the axis has its centre (the peak, for the normalisation) as a probe. */
+#define CHOOSE_PER_PERIOD 4.0
+#define CHOOSE_MIN_PROBES 17
+#define CHOOSE_MAX_PROBES 513
+
+typedef struct probe_grid {
+    int nz, n[2];       /* Z planes; probes along X and along Y */
+    double z[3];
+    double *p[2];       /* positions along X and Y */
+} probe_grid;
+
+/* Per-wavelength axis factors over the grid: f[k][(l nz + kz) n[k] + i]. */
+typedef struct spectrum_axes {
+    alf_spectrum s;
+    double *f[2];
+} spectrum_axes;
+
+static void axes_free(spectrum_axes *a)
+{
+    free(a->f[0]);
+    free(a->f[1]);
+    a->f[0] = a->f[1] = NULL;
+}
+
+/* The separable gather at every wavelength of s, evaluated along each axis
+ * of the grid once: I(X, Y, Z) = Ix(X, Z) Iy(Y, Z) per wavelength. */
+static alf_result axes_eval(const alf_gather_desc *d, const probe_grid *g, spectrum_axes *a, alf_error *err)
+{
+    int n = a->s.n;
+    alf_result r;
+    for (int k = 0; k < 2; k++) {
+        a->f[k] = malloc(sizeof *a->f[k] * (size_t)n * (size_t)g->nz * (size_t)g->n[k]);
+        if (!a->f[k]) {
+            axes_free(a);
+            return alf__fail(err, ALF_ERR_ALLOC, "spectrum choice: out of memory for %d wavelengths", n);
+        }
+    }
+    r = ALF_OK;
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int l = 0; l < n; l++) {
+        alf_gather_desc gd = *d;
+        gd.lambda = a->s.lambda[l];
+        gd.method = ALF_METHOD_SEPARABLE;
+        gd.levels = 0;
+        gd.tx = gd.ty = NULL;
+        alf_gather *gat;
+        alf_error el;
+        alf_result rl = alf_gather_create(&gd, &gat, &el);
+        if (rl) {
+#pragma omp critical(alf_spectrum_choose_err)
+            if (!r) {
+                r = alf__fail(err, rl, "spectrum choice at %.4g nm: %s", gd.lambda * 1e9, el.msg);
+            }
+            continue;
+        }
+        for (int k = 0; k < 2; k++)
+            for (int kz = 0; kz < g->nz; kz++) {
+                double *row = a->f[k] + ((size_t)l * g->nz + kz) * g->n[k];
+                for (int i = 0; i < g->n[k]; i++) row[i] = alf_gather_axis(gat, k, g->p[k][i], g->z[kz]);
+            }
+        alf_gather_destroy(gat);
+    }
+    if (r) axes_free(a);
+    return r;
+}
+
+/* Colours at every probe, times scale, negatives clamped to 0 (out of the
+ * sRGB gamut: a display shows them as 0). PASS_PEAK returns the largest
+ * channel; PASS_STORE stores each probe's L*a*b* in lab; PASS_COMPARE
+ * returns the worst Delta E against lab. */
+enum { PASS_PEAK, PASS_STORE, PASS_COMPARE };
+
+static double colour_pass(const spectrum_axes *a, const probe_grid *g, int mode, double scale, double *lab)
+{
+    int n = a->s.n, nx = g->n[0], ny = g->n[1];
+    double worst = 0.0;
+    for (int kz = 0; kz < g->nz; kz++) {
+#pragma omp parallel for schedule(dynamic, 1) reduction(max : worst)
+        for (int j = 0; j < ny; j++) {
+            double wy[ALF_MAX_WAVELENGTHS][3];
+            for (int l = 0; l < n; l++) {
+                double iy = a->f[1][((size_t)l * g->nz + kz) * ny + j];
+                for (int c = 0; c < 3; c++) wy[l][c] = a->s.weight[l][c] * iy * scale;
+            }
+            for (int i = 0; i < nx; i++) {
+                double rgb[3] = { 0.0, 0.0, 0.0 }, q[3];
+                for (int l = 0; l < n; l++) {
+                    double ix = a->f[0][((size_t)l * g->nz + kz) * nx + i];
+                    for (int c = 0; c < 3; c++) rgb[c] += wy[l][c] * ix;
+                }
+                for (int c = 0; c < 3; c++) rgb[c] = fmax(rgb[c], 0.0);
+                size_t at = 3 * (((size_t)kz * ny + j) * nx + i);
+                if (mode == PASS_PEAK) {
+                    worst = fmax(worst, fmax(rgb[0], fmax(rgb[1], rgb[2])));
+                } else if (mode == PASS_STORE) {
+                    linear_srgb_to_lab(rgb, lab + at);
+                } else {
+                    linear_srgb_to_lab(rgb, q);
+                    double dl = q[0] - lab[at], da = q[1] - lab[at + 1], db = q[2] - lab[at + 2];
+                    worst = fmax(worst, sqrt(dl * dl + da * da + db * db));
+                }
+            }
+        }
+    }
+    return worst;
+}
+
+/* Probes along one axis of the box: enough to put CHOOSE_PER_PERIOD on the
+ * finest fringe, lambda Z / span at the shortest wavelength and the nearest
+ * Z (span: the occluder's outermost edges; intensity holds no frequency
+ * above span / (lambda Z)), between CHOOSE_MIN_PROBES and
+ * CHOOSE_MAX_PROBES, odd, ends included. */
+static int probe_count(double lo, double hi, double period, int *capped)
+{
+    if (!(hi > lo)) return 1;
+    double want = isfinite(period) ? ceil(CHOOSE_PER_PERIOD * (hi - lo) / period) + 1.0 : 0.0;
+    *capped = want > CHOOSE_MAX_PROBES;
+    int n = *capped ? CHOOSE_MAX_PROBES : (int)want;
+    if (n < CHOOSE_MIN_PROBES) n = CHOOSE_MIN_PROBES;
+    return n | 1;
+}
+
+static alf_result check_choose_input(const alf_gather_desc *d, double lo_nm, double hi_nm, double max_delta_e,
+                                     const alf_spectrum_choice *out, alf_error *err)
+{
+    if (!d || !out)
+        return alf__fail(err, ALF_ERR_PARAM, "spectrum choice: %s is NULL", d ? "out" : "the gather desc d");
+    if (!isfinite(lo_nm) || !(lo_nm > 0.0))
+        return alf__fail(err, ALF_ERR_PARAM, "spectrum choice: lo_nm = %g must be a finite wavelength > 0 nm", lo_nm);
+    if (!isfinite(hi_nm) || !(hi_nm > lo_nm))
+        return alf__fail(err, ALF_ERR_PARAM, "spectrum choice: hi_nm = %g must be finite and exceed lo_nm = %g",
+                         hi_nm, lo_nm);
+    if (!isfinite(max_delta_e))
+        return alf__fail(err, ALF_ERR_PARAM,
+                         "spectrum choice: max_delta_e = %g must be finite (<= 0: the default %.1f)", max_delta_e,
+                         CHOOSE_DEFAULT_DE);
+    if (d->tx || d->ty)
+        return alf__fail(err, ALF_ERR_PARAM,
+                         "spectrum choice: d->%s must be NULL: a transformer is built for one wavelength (describe "
+                         "the occluder in d->occ)", d->tx ? "tx" : "ty");
+    for (int k = 0; k < 3; k++)
+        if (!isfinite(d->receivers.lo[k]) || !isfinite(d->receivers.hi[k]) || d->receivers.lo[k] > d->receivers.hi[k])
+            return alf__fail(err, ALF_ERR_PARAM, "spectrum choice: receiver box axis %d = [%g, %g] is empty or not finite",
+                             k, d->receivers.lo[k], d->receivers.hi[k]);
+    if (!(d->receivers.lo[2] > 0.0))
+        return alf__fail(err, ALF_ERR_GEOMETRY,
+                         "spectrum choice: receiver box reaches Z = %g m: receivers must be behind the occluder (Z > 0)",
+                         d->receivers.lo[2]);
+    return ALF_OK;
+}
+
+alf_result alf_spectrum_choose(const alf_gather_desc *d, double lo_nm, double hi_nm, double max_delta_e,
+                               alf_spectrum_choice *out, alf_error *err)
+{
+    alf_result r = check_choose_input(d, lo_nm, hi_nm, max_delta_e, out, err);
+    if (r) return r;
+    double thr = max_delta_e > 0.0 ? max_delta_e : CHOOSE_DEFAULT_DE;
+
+    alf_error e2;
+    spectrum_axes ref = { .f = { NULL, NULL } };
+    if ((r = alf_spectrum_make(&ref.s, CHOOSE_REF, lo_nm, hi_nm, &e2)))
+        return alf__fail(err, r, "spectrum choice: reference: %s", e2.msg);
+
+    /* The grid, from the occluder's span at the shortest wavelength. */
+    probe_grid g = { .nz = d->receivers.hi[2] > d->receivers.lo[2] ? 3 : 1 };
+    int capped[2] = { 0, 0 };
+    const alf_box *b = &d->receivers;
+    g.z[0] = b->lo[2], g.z[1] = 0.5 * (b->lo[2] + b->hi[2]), g.z[2] = b->hi[2];
+    for (int k = 0; k < 2; k++) {
+        alf_transformer *t;
+        if ((r = alf_transformer_create(k ? &d->occ.y : &d->occ.x, ref.s.lambda[0], &t, &e2))) {
+            free(g.p[0]);
+            return alf__fail(err, r, "spectrum choice: occluder %s axis: %s", k ? "y" : "x", e2.msg);
+        }
+        double span = alf_transformer_span(t);
+        alf_transformer_destroy(t);
+        double period = span > 0.0 ? ref.s.lambda[0] * b->lo[2] / span : INFINITY;
+        g.n[k] = probe_count(b->lo[k], b->hi[k], period, &capped[k]);
+        g.p[k] = malloc(sizeof *g.p[k] * (size_t)g.n[k]);
+        if (!g.p[k]) {
+            free(g.p[0]);
+            return alf__fail(err, ALF_ERR_ALLOC, "spectrum choice: out of memory");
+        }
+        for (int i = 0; i < g.n[k]; i++)
+            g.p[k][i] = g.n[k] > 1 ? b->lo[k] + (b->hi[k] - b->lo[k]) * i / (g.n[k] - 1) : b->lo[k];
+    }
+    size_t nprobe = (size_t)g.nz * g.n[0] * g.n[1];
+    double *lab = malloc(sizeof *lab * 3 * nprobe);
+    alf_spectrum_choice c;
+    memset(&c, 0, sizeof c);
+    c.reference_n = CHOOSE_REF;
+    c.max_delta_e = thr;
+    c.probes = (int)nprobe;
+    c.delta_e_7 = NAN;
+    if (!lab) {
+        r = alf__fail(err, ALF_ERR_ALLOC, "spectrum choice: out of memory for %zu probes", nprobe);
+        goto done;
+    }
+
+    /* The reference's colours, scaled as auto exposure scales a frame: its
+     * brightest channel over the probes to 1. Every count gets that scale. */
+    if ((r = axes_eval(d, &g, &ref, err))) goto done;
+    double peak = colour_pass(&ref, &g, PASS_PEAK, 1.0, NULL);
+    double scale = peak > 0.0 ? 1.0 / peak : 1.0;
+    colour_pass(&ref, &g, PASS_STORE, scale, lab);
+
+    char skipped[64] = "";
+    for (int q = 0; q < CHOOSE_NCOUNTS; q++) {
+        spectrum_axes a = { .f = { NULL, NULL } };
+        if (alf_spectrum_make(&a.s, choose_counts[q], lo_nm, hi_nm, NULL)) {
+            /* too few wavelengths to balance white over this range */
+            size_t len = strlen(skipped);
+            snprintf(skipped + len, sizeof skipped - len, "%s%d", len ? ", " : "", choose_counts[q]);
+            continue;
+        }
+        if ((r = axes_eval(d, &g, &a, err))) goto done;
+        double de = colour_pass(&a, &g, PASS_COMPARE, scale, lab);
+        axes_free(&a);
+        c.tried[c.ntried] = choose_counts[q];
+        c.delta_e[c.ntried++] = de;
+        if (choose_counts[q] == 7) c.delta_e_7 = de;
+    }
+
+    c.n = CHOOSE_REF;
+    for (int q = 0; q < c.ntried; q++)
+        if (c.delta_e[q] <= thr) {
+            c.n = c.tried[q];
+            break;
+        }
+    int len;
+    if (c.n < CHOOSE_REF) {
+        int q = 0;
+        while (c.tried[q] != c.n) q++;
+        len = snprintf(c.reason, sizeof c.reason,
+                       "chose %d wavelengths: worst Delta E76 %.3g <= %.3g against %d over %d probes", c.n,
+                       c.delta_e[q], thr, CHOOSE_REF, c.probes);
+        if (q > 0)
+            len += snprintf(c.reason + len, sizeof c.reason - (size_t)len, "; %d gives %.3g", c.tried[q - 1],
+                            c.delta_e[q - 1]);
+    } else {
+        /* Nothing below the reference passes: is the reference itself
+         * converged? */
+        spectrum_axes chk = { .f = { NULL, NULL } };
+        double de = NAN;
+        if (!alf_spectrum_make(&chk.s, CHOOSE_CHECK, lo_nm, hi_nm, NULL)) {
+            if ((r = axes_eval(d, &g, &chk, err))) goto done;
+            colour_pass(&chk, &g, PASS_STORE, scale, lab);
+            axes_free(&chk);
+            /* lab now holds the check's colours */
+            de = colour_pass(&ref, &g, PASS_COMPARE, scale, lab);
+        }
+        len = snprintf(c.reason, sizeof c.reason,
+                       "chose %d wavelengths: no count below it reaches Delta E76 <= %.3g over %d probes "
+                       "(%d gives %.3g); %d against %d gives %.3g%s",
+                       CHOOSE_REF, thr, c.probes, c.ntried ? c.tried[c.ntried - 1] : 0,
+                       c.ntried ? c.delta_e[c.ntried - 1] : NAN, CHOOSE_REF, CHOOSE_CHECK, de,
+                       de <= thr ? "" : " (NOT CONVERGED: the receivers need more wavelengths than the cap)");
+    }
+    if (skipped[0] && len < (int)sizeof c.reason)
+        len += snprintf(c.reason + len, sizeof c.reason - (size_t)len, "; %s cannot be white-balanced over %g-%g nm",
+                        skipped, lo_nm, hi_nm);
+    /* Probes coarser than the fringes miss the worst colours: Delta E low. */
+    if ((capped[0] || capped[1]) && len < (int)sizeof c.reason)
+        snprintf(c.reason + len, sizeof c.reason - (size_t)len,
+                 "; probes capped at %d along %s: fringes under-resolved, Delta E may be low", CHOOSE_MAX_PROBES,
+                 capped[0] && capped[1] ? "X and Y" : capped[0] ? "X" : "Y");
+    *out = c;
+done:
+    axes_free(&ref);
+    free(lab);
+    free(g.p[0]);
+    free(g.p[1]);
+    return r;
 }

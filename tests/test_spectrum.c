@@ -284,6 +284,237 @@ static void test_spectrum(void)
                strcmp(err.msg, "spectrum: wavelength count n = 0 is out of range [1, 64]") == 0, err.msg);
 }
 
+/* ---------------------------------------------- wavelength count choice */
+
+#define MM 1e-3
+
+/* Young's double slit as the built-in "young" scene (engine/eng_scene.c):
+ * slits 0.035 mm wide, 0.2 mm apart, screen 1 m away, receivers over
+ * +-half_x, +-half_y; white light there is 380-780 nm. */
+static alf_gather_desc young_desc(double half_x, double half_y)
+{
+    alf_gather_desc d;
+    memset(&d, 0, sizeof d);
+    d.occ.u[0] = 1.0;
+    d.occ.v[1] = 1.0;
+    d.occ.x = (alf_tx_desc){ .kind = ALF_TX_SLITS, .width = 0.035 * MM, .count = 2, .separation = 0.2 * MM };
+    d.occ.y = (alf_tx_desc){ .kind = ALF_TX_SLITS, .width = 0.035 * MM };
+    d.src = (alf_source){ .kind = ALF_SOURCE_PLANE, .dir = { 0, 0, 1 } };
+    d.receivers = (alf_box){ { -half_x, -half_y, 1.0 }, { half_x, half_y, 1.0 } };
+    d.receiver_count = 512L * 512L;
+    return d;
+}
+
+/* The worst Delta E of n wavelengths against `ref` wavelengths over a grid
+ * of nx x ny receivers at Z = 1 m behind Young's slits, from the
+ * Fresnel-integral reference per axis (not the ALF gather), the colours
+ * scaled by the reference's brightest channel and clamped below at 0. */
+static double young_fresnel_delta_e(int n, int ref, double half_x, double half_y, int nx, int ny)
+{
+    const alf_slit two[2] = { { -0.1 * MM, 0.035 * MM }, { 0.1 * MM, 0.035 * MM } };
+    const alf_slit one[1] = { { 0.0, 0.035 * MM } };
+    const int counts[2] = { ref, n };
+    alf_spectrum s[2];
+    static double ix[2][ALF_MAX_WAVELENGTHS][2001], iy[2][ALF_MAX_WAVELENGTHS][201];
+    if (nx > 2001 || ny > 201) return NAN;
+    for (int q = 0; q < 2; q++) {
+        if (alf_spectrum_make(&s[q], counts[q], 380.0, 780.0, NULL)) return NAN;
+        for (int l = 0; l < s[q].n; l++) {
+            for (int i = 0; i < nx; i++)
+                ix[q][l][i] = alf_ref_slits_1d(two, 2, s[q].lambda[l], 1.0, 0, 0, 0,
+                                               nx > 1 ? -half_x + 2 * half_x * i / (nx - 1) : 0.0);
+            for (int j = 0; j < ny; j++)
+                iy[q][l][j] = alf_ref_slits_1d(one, 1, s[q].lambda[l], 1.0, 0, 0, 0,
+                                               ny > 1 ? -half_y + 2 * half_y * j / (ny - 1) : 0.0);
+        }
+    }
+    double peak = 0.0, worst = 0.0;
+    for (int pass = 0; pass < 2; pass++)
+        for (int j = 0; j < ny; j++)
+            for (int i = 0; i < nx; i++) {
+                double rgb[2][3];
+                for (int q = 0; q < 2; q++) {
+                    double I[ALF_MAX_WAVELENGTHS];
+                    for (int l = 0; l < s[q].n; l++) I[l] = ix[q][l][i] * iy[q][l][j];
+                    alf_spectrum_resolve(&s[q], I, rgb[q]);
+                    for (int c = 0; c < 3; c++) rgb[q][c] = fmax(rgb[q][c], 0.0);
+                }
+                if (pass == 0) {
+                    peak = fmax(peak, fmax(rgb[0][0], fmax(rgb[0][1], rgb[0][2])));
+                } else {
+                    for (int q = 0; q < 2; q++)
+                        for (int c = 0; c < 3; c++) rgb[q][c] /= peak;
+                    worst = fmax(worst, alf_delta_e76(rgb[1], rgb[0]));
+                }
+            }
+    return worst;
+}
+
+static double tried_delta_e(const alf_spectrum_choice *c, int n)
+{
+    for (int i = 0; i < c->ntried; i++)
+        if (c->tried[i] == n) return c->delta_e[i];
+    return NAN;
+}
+
+/* The choice is the smallest tried count that passes: its Delta E is within
+ * the threshold and the next smaller tried count's is not (31: none does). */
+static void check_smallest(const char *what, const alf_spectrum_choice *c)
+{
+    char name[96], msg[160];
+    int at = -1, ok = 1;
+    for (int i = 0; i < c->ntried; i++)
+        if (c->tried[i] == c->n) at = i;
+    if (c->n == c->reference_n) {
+        for (int i = 0; i < c->ntried; i++) ok &= c->delta_e[i] > c->max_delta_e;
+        snprintf(msg, sizeof msg, "n = %d, all %d tried counts > %.2f (largest tried %d: %.3g)", c->n, c->ntried,
+                 c->max_delta_e, c->tried[c->ntried - 1], c->delta_e[c->ntried - 1]);
+    } else {
+        ok = at >= 0 && c->delta_e[at] <= c->max_delta_e && (at == 0 || c->delta_e[at - 1] > c->max_delta_e);
+        for (int i = 0; i < at; i++) ok &= c->delta_e[i] > c->max_delta_e;
+        snprintf(msg, sizeof msg, "n = %d: Delta E %.3g <= %.2f; next smaller %d: %.3g", c->n,
+                 at >= 0 ? c->delta_e[at] : NAN, c->max_delta_e, at > 0 ? c->tried[at - 1] : 0,
+                 at > 0 ? c->delta_e[at - 1] : NAN);
+    }
+    snprintf(name, sizeof name, "choose: %s, smallest passing count", what);
+    check_true(name, ok, msg);
+}
+
+static void test_choose(void)
+{
+    alf_spectrum_choice c;
+    alf_error err;
+    char msg[300];
+
+    /* 1. Young's in white light over the 512 x 512 scene's 200 x 200 mm
+     * screen against an independent recomputation: Fresnel integrals per
+     * wavelength on a grid of 2001 x 201 receivers (0.1 mm along X, 16 per
+     * finest fringe), colours as the renderer forms them. */
+    alf_gather_desc d = young_desc(100 * MM, 100 * MM);
+    double t0 = now_s();
+    alf_result r = alf_spectrum_choose(&d, 380.0, 780.0, 0.0, &c, &err);
+    double dt = now_s() - t0;
+    check_true("choose: young white ok", r == ALF_OK, r ? err.msg : c.reason);
+    if (r) return;
+    printf("     young white, 200 x 200 mm at 1 m: %d probes, %.3f s; Delta E against 31:", c.probes, dt);
+    for (int i = 0; i < c.ntried; i++) printf(" %d: %.3g", c.tried[i], c.delta_e[i]);
+    printf("\n     %s\n", c.reason);
+    double f7 = young_fresnel_delta_e(7, 31, 100 * MM, 100 * MM, 2001, 201);
+    double f21 = young_fresnel_delta_e(21, 31, 100 * MM, 100 * MM, 2001, 201);
+    check_near("choose: young 7 vs 31 Delta E vs Fresnel recomputation", c.delta_e_7, f7, 0.15 * f7);
+    check_near("choose: young 21 vs 31 Delta E vs Fresnel recomputation", tried_delta_e(&c, 21), f21, 0.15 * f21);
+    check_true("choose: young 200 mm screen needs 31 (21 > 2.3 by Fresnel too)", c.n == 31 && f21 > 2.3, c.reason);
+    check_true("choose: young reports 7 against 31, the default threshold, 31 vs 61",
+               c.delta_e_7 == tried_delta_e(&c, 7) && c.max_delta_e == 2.3 && c.reference_n == 31 &&
+                   strstr(c.reason, "31 against 61") != NULL,
+               c.reason);
+    check_smallest("young 200 mm", &c);
+
+    /* A looser threshold picks the smallest count within it, even where a
+     * larger count is worse (9 > 7 here: convergence is not monotone). */
+    alf_spectrum_choice loose;
+    double thr = 0.5 * (c.delta_e_7 + tried_delta_e(&c, 5));
+    r = alf_spectrum_choose(&d, 380.0, 780.0, thr, &loose, &err);
+    snprintf(msg, sizeof msg, "threshold %.3g: n = %d (%s)", thr, loose.n, r ? err.msg : loose.reason);
+    check_true("choose: young, threshold between 5 and 7's Delta E gives 7", r == ALF_OK && loose.n == 7, msg);
+
+    /* 2. No diffraction colour: nothing in the way, under a plane wave
+     * (I = 1) and a point source 0.5 m before the plane ((zs/(zs + Z))^2,
+     * the same at every wavelength) over Z = 0.5 ... 2 m. Every count gives
+     * the reference's colour: the smallest one is chosen. */
+    alf_gather_desc open = young_desc(50 * MM, 50 * MM);
+    open.occ.x = open.occ.y = (alf_tx_desc){ .kind = ALF_TX_OPEN };
+    r = alf_spectrum_choose(&open, 380.0, 780.0, 0.0, &c, &err);
+    check_le("choose: open, plane wave: worst Delta E of 3 vs 31", r == ALF_OK ? c.delta_e[0] : 1.0, 1e-9);
+    check_true("choose: open, plane wave: smallest count 3", r == ALF_OK && c.n == 3 && c.tried[0] == 3,
+               r ? err.msg : c.reason);
+    open.src = (alf_source){ .kind = ALF_SOURCE_POINT, .pos = { 0, 0, -0.5 } };
+    open.receivers.lo[2] = 0.5;
+    open.receivers.hi[2] = 2.0;
+    r = alf_spectrum_choose(&open, 380.0, 780.0, 0.0, &c, &err);
+    double worst = 0.0;
+    for (int i = 0; r == ALF_OK && i < c.ntried; i++) worst = fmax(worst, c.delta_e[i]);
+    check_le("choose: open, point source, 3 Z: worst Delta E of any count", r == ALF_OK ? worst : 1.0, 1e-9);
+    snprintf(msg, sizeof msg, "n = %d, %d probes (3 Z planes of 17 x 17)", c.n, c.probes);
+    check_true("choose: open, point source: 3 wavelengths", r == ALF_OK && c.n == 3 && c.probes == 3 * 17 * 17, msg);
+
+    /* 3. Few fringes need fewer wavelengths than many: the central fringe
+     * (+-0.5 mm, the first minimum at 550 nm is at 1.4 mm) against the
+     * whole screen, where higher orders of each wavelength separate. */
+    alf_gather_desc centre = young_desc(0.5 * MM, 0.5 * MM);
+    alf_spectrum_choice few, many = c;
+    r = alf_spectrum_choose(&centre, 380.0, 780.0, 0.0, &few, &err);
+    if (r) {
+        check_true("choose: young central fringe ok", 0, err.msg);
+        return;
+    }
+    alf_spectrum_choose(&d, 380.0, 780.0, 0.0, &many, &err);
+    printf("     young central fringe +-0.5 mm:");
+    for (int i = 0; i < few.ntried; i++) printf(" %d: %.3g", few.tried[i], few.delta_e[i]);
+    printf("\n     %s\n", few.reason);
+    snprintf(msg, sizeof msg, "central fringe %d < whole screen %d", few.n, many.n);
+    check_true("choose: few fringes need fewer wavelengths than many", few.n < many.n, msg);
+    check_smallest("young central fringe", &few);
+    check_smallest("young whole screen", &many);
+    /* On the axis alone: Ix Iy ~ (2a)^2 a^2 / (lambda Z)^2 (Fraunhofer), a
+     * white tilted to blue as 1/lambda^2, which 7 bins of 57 nm already
+     * render visibly off (the CMF lobes are narrower than the bins); the
+     * gather matches Fresnel to 1e-4 here, so the two agree to 1 %. */
+    alf_gather_desc axis = young_desc(0.0, 0.0);
+    r = alf_spectrum_choose(&axis, 380.0, 780.0, 0.0, &c, &err);
+    double f7c = young_fresnel_delta_e(7, 31, 0.0, 0.0, 1, 1);
+    check_near("choose: young on axis, 7 vs 31 Delta E vs Fresnel", r == ALF_OK ? c.delta_e_7 : NAN, f7c, 0.01 * f7c);
+
+    /* 4. Bad input: rejected with a message naming the value; *out untouched. */
+    alf_gather_desc behind = young_desc(1 * MM, 1 * MM);
+    behind.receivers.lo[2] = -0.25;
+    alf_gather_desc with_tx = young_desc(1 * MM, 1 * MM);
+    alf_transformer *t = NULL;
+    alf_transformer_create(&with_tx.occ.x, 550e-9, &t, NULL);
+    with_tx.tx = t;
+    alf_gather_desc nan_box = young_desc(1 * MM, 1 * MM);
+    nan_box.receivers.hi[0] = NAN;
+    alf_gather_desc flat_box = young_desc(1 * MM, 1 * MM);
+    flat_box.receivers.lo[1] = 2 * MM;
+    alf_gather_desc bad_slit = young_desc(1 * MM, 1 * MM);
+    bad_slit.occ.y.width = -0.035 * MM;
+    alf_gather_desc bad_tol = young_desc(1 * MM, 1 * MM);
+    bad_tol.tol = 2.0;
+    alf_gather_desc ok = young_desc(1 * MM, 1 * MM);
+    struct { const char *name; const alf_gather_desc *d; double lo, hi, thr; alf_result code; const char *want; } bad[] = {
+        { "lo = hi", &ok, 500, 500, 0, ALF_ERR_PARAM, "hi_nm = 500" },
+        { "lo > hi", &ok, 780, 380, 0, ALF_ERR_PARAM, "hi_nm = 380" },
+        { "lo NaN", &ok, NAN, 780, 0, ALF_ERR_PARAM, "lo_nm = nan" },
+        { "lo = -1", &ok, -1, 780, 0, ALF_ERR_PARAM, "lo_nm = -1" },
+        { "hi inf", &ok, 380, INFINITY, 0, ALF_ERR_PARAM, "hi_nm = inf" },
+        { "threshold NaN", &ok, 380, 780, NAN, ALF_ERR_PARAM, "max_delta_e = nan" },
+        { "box behind the occluder", &behind, 380, 780, 0, ALF_ERR_GEOMETRY, "Z = -0.25" },
+        { "a transformer given", &with_tx, 380, 780, 0, ALF_ERR_PARAM, "d->tx must be NULL" },
+        { "box NaN", &nan_box, 380, 780, 0, ALF_ERR_PARAM, "axis 0 = [-0.001, nan]" },
+        { "box empty", &flat_box, 380, 780, 0, ALF_ERR_PARAM, "axis 1 = [0.002, 0.001]" },
+        { "negative slit width", &bad_slit, 380, 780, 0, ALF_ERR_PARAM, "slit width = -3.5e-05" },
+        { "tolerance 2", &bad_tol, 380, 780, 0, ALF_ERR_PARAM, "tolerance = 2" },
+        { "deep red, 31 not balanced", &ok, 660, 700, 0, ALF_ERR_PARAM, "green channel" },
+        { "d NULL", NULL, 380, 780, 0, ALF_ERR_PARAM, "gather desc d is NULL" },
+    };
+    alf_spectrum_choice keep;
+    memset(&keep, 0x5a, sizeof keep);
+    for (unsigned i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        alf_spectrum_choice out = keep;
+        memset(&err, 0, sizeof err);
+        r = alf_spectrum_choose(bad[i].d, bad[i].lo, bad[i].hi, bad[i].thr, &out, &err);
+        char what[96];
+        snprintf(what, sizeof what, "choose: rejects %s", bad[i].name);
+        check_true(what, r == bad[i].code && err.code == r && contains(err.msg, bad[i].want) &&
+                             memcmp(&out, &keep, sizeof out) == 0, err.msg);
+        if (alf_spectrum_choose(bad[i].d, bad[i].lo, bad[i].hi, bad[i].thr, &out, NULL) != bad[i].code)
+            check_true(what, 0, "err = NULL changed the result");
+    }
+    r = alf_spectrum_choose(&ok, 380, 780, 0, NULL, &err);
+    check_true("choose: rejects out NULL", r == ALF_ERR_PARAM && contains(err.msg, "out is NULL"), err.msg);
+    alf_transformer_destroy(t);
+}
+
 int main(void)
 {
     double t0 = now_s();
@@ -291,6 +522,7 @@ int main(void)
     test_srgb();
     test_delta_e();
     test_spectrum();
+    test_choose();
     printf("(%.2f s)\n", now_s() - t0);
     return check_summary("test_spectrum");
 }
