@@ -13,36 +13,6 @@
 #endif
 
 
-eng_result eng_frame_create(int w, int h, int nl, eng_frame **out, eng_error *err)
-{
-    *out = NULL;
-    if (w < 1 || h < 1 || w > ENG_MAX_DIM || h > ENG_MAX_DIM)
-        return eng_fail(err, ENG_ERR_PARAM, "frame size %dx%d is outside 1..%d", w, h, ENG_MAX_DIM);
-    if (nl < 1 || nl > ALF_MAX_WAVELENGTHS)
-        return eng_fail(err, ENG_ERR_PARAM, "frame wavelengths %d outside 1..%d", nl, ALF_MAX_WAVELENGTHS);
-    eng_frame *f = calloc(1, sizeof *f);
-    if (!f) return eng_fail(err, ENG_ERR_ALLOC, "frame: out of memory");
-    f->w = w, f->h = h, f->nl = nl;
-    f->irr = calloc((size_t)w * h * nl, sizeof *f->irr);
-    f->rgb = calloc((size_t)w * h * 3, sizeof *f->rgb);
-    eng_result r = eng_image_create(w, h, 3, &f->png, err);
-    if (r || !f->irr || !f->rgb) {
-        eng_frame_destroy(f);
-        return r ? r : eng_fail(err, ENG_ERR_ALLOC, "frame: out of memory for %dx%d x %d", w, h, nl);
-    }
-    *out = f;
-    return ENG_OK;
-}
-
-void eng_frame_destroy(eng_frame *f)
-{
-    if (!f) return;
-    free(f->irr);
-    free(f->rgb);
-    eng_image_destroy(f->png);
-    free(f);
-}
-
 static eng_result make_mesh(const eng_mesh_spec *m, double t, int id, eng_mesh **out, eng_error *err)
 {
     eng_result r;
@@ -76,6 +46,7 @@ static eng_result make_mesh(const eng_mesh_spec *m, double t, int id, eng_mesh *
  * and the beam outside which its light is negligible. */
 typedef struct optics {
     int nl;
+    int borrowed;                          /* the gathers and shadow map belong to a frame's cache */
     alf_gather *g[ALF_MAX_WAVELENGTHS];
     double th0[2], cen[2], half[2], spread[2], zs; /* beam: centre slope, centre and half width at the occluder, spread */
     double org[3], u[3], v[3], n[3];       /* the occluder's frame */
@@ -86,8 +57,86 @@ typedef struct optics {
 
 static void optics_free(optics *o)
 {
+    if (o->borrowed) return;
     for (int l = 0; l < o->nl; l++) alf_gather_destroy(o->g[l]);
     eng_shadow_destroy(o->shadow);
+}
+
+/* ------------------------------------------------------------ frame cache
+ * A frame keeps the gathers (and the shadow map) its last render made, keyed
+ * by everything their making read: the whole alf_gather_desc, byte for byte,
+ * and for the shadow map its camera and the casters. A render that asks for
+ * an identical desc gets the same object, so output is byte-identical to a
+ * fresh frame's: the cache only memoises a deterministic function. Entries
+ * not asked for by a render are freed at its end. */
+#define CACHE_MAX (2 * ALF_MAX_WAVELENGTHS)
+
+typedef struct cache_entry {
+    alf_gather_desc d;
+    alf_gather *g;
+    int used;
+} cache_entry;
+
+struct eng_frame_cache {
+    int n;
+    cache_entry e[CACHE_MAX];
+    eng_shadow *shadow;                    /* with the key it was rendered for */
+    eng_shadow_desc sd;
+    int nm;
+    eng_mesh_spec meshes[ENG_SCENE_MAX_MESHES];
+    double time;
+    int reused, planned;                   /* this render's gathers */
+};
+
+static void cache_begin(struct eng_frame_cache *c)
+{
+    for (int i = 0; i < c->n; i++) c->e[i].used = 0;
+    c->reused = c->planned = 0;
+}
+
+static void cache_end(struct eng_frame_cache *c)
+{
+    int k = 0;
+    for (int i = 0; i < c->n; i++)
+        if (c->e[i].used) c->e[k++] = c->e[i];
+        else alf_gather_destroy(c->e[i].g);
+    c->n = k;
+}
+
+static void cache_clear(struct eng_frame_cache *c)
+{
+    cache_begin(c);
+    cache_end(c);
+    eng_shadow_destroy(c->shadow);
+    c->shadow = NULL;
+}
+
+/* A gather for desc d (zeroed before it was filled, so memcmp sees fields):
+ * the cached one if any, else a new one the cache owns (c NULL: the caller). */
+static alf_result cached_gather(struct eng_frame_cache *c, const alf_gather_desc *d, alf_gather **g, alf_error *err)
+{
+    if (!c) return alf_gather_create(d, g, err);
+    for (int i = 0; i < c->n; i++)
+        if (!memcmp(&c->e[i].d, d, sizeof *d)) {
+            c->e[i].used = 1;
+            c->reused++;
+            *g = c->e[i].g;
+            return ALF_OK;
+        }
+    if (c->n == CACHE_MAX) {
+        /* a render asks for at most one gather per wavelength, half the
+         * room: an entry the last render made and this one has not used is
+         * there to give up */
+        int i = 0;
+        while (c->e[i].used) i++;
+        alf_gather_destroy(c->e[i].g);
+        c->e[i] = c->e[--c->n];
+    }
+    alf_result r = alf_gather_create(d, g, err);
+    if (r) return r;
+    c->e[c->n++] = (cache_entry){*d, *g, 1};
+    c->planned++;
+    return ALF_OK;
 }
 
 static double dot3(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
@@ -151,29 +200,140 @@ static int in_beam(const optics *o, const double p[3])
     return 1;
 }
 
-static eng_result optics_make(const eng_scene *s, const eng_gbuffer *gb, const eng_mesh *const *meshes, int nm,
-                              alf_method method, int levels, optics *o, eng_error *err)
+eng_result eng_frame_create(int w, int h, int nl, eng_frame **out, eng_error *err)
+{
+    *out = NULL;
+    if (w < 1 || h < 1 || w > ENG_MAX_DIM || h > ENG_MAX_DIM)
+        return eng_fail(err, ENG_ERR_PARAM, "frame size %dx%d is outside 1..%d", w, h, ENG_MAX_DIM);
+    if (nl < 1 || nl > ALF_MAX_WAVELENGTHS)
+        return eng_fail(err, ENG_ERR_PARAM, "frame wavelengths %d outside 1..%d", nl, ALF_MAX_WAVELENGTHS);
+    eng_frame *f = calloc(1, sizeof *f);
+    if (!f) return eng_fail(err, ENG_ERR_ALLOC, "frame: out of memory");
+    f->w = w, f->h = h, f->nl = nl;
+    f->irr = calloc((size_t)w * h * nl, sizeof *f->irr);
+    f->rgb = calloc((size_t)w * h * 3, sizeof *f->rgb);
+    f->cache = calloc(1, sizeof *f->cache);
+    eng_result r = eng_image_create(w, h, 3, &f->png, err);
+    if (r || !f->irr || !f->rgb || !f->cache) {
+        eng_frame_destroy(f);
+        return r ? r : eng_fail(err, ENG_ERR_ALLOC, "frame: out of memory for %dx%d x %d", w, h, nl);
+    }
+    *out = f;
+    return ENG_OK;
+}
+
+void eng_frame_destroy(eng_frame *f)
+{
+    if (!f) return;
+    if (f->cache) cache_clear(f->cache);
+    free(f->cache);
+    free(f->irr);
+    free(f->rgb);
+    eng_image_destroy(f->png);
+    free(f);
+}
+
+/* Lit by the occluder: inside its beam and not shadowed; loc gets p in the occluder frame. */
+static int lit_at(const optics *o, const double p[3], double loc[3])
+{
+    to_local(o, p, loc);
+    return in_beam(o, loc) && (!o->shadow || eng_shadow_visible(o->shadow, p, 2e-5));
+}
+
+/* Outward to a grid of a power of two near an eighth of the extent (and a
+ * quarter of lo for Z, which stays positive): receivers that move a little
+ * give the same box, hence the same plan, and a frame's cache keeps it. */
+static void snap_box(double lo[3], double hi[3])
+{
+    for (int c = 0; c < 3; c++) {
+        double e = hi[c] - lo[c], q = e / 8;
+        if (c == 2) q = fmin(q, 0.25 * lo[c]);
+        if (!(q > 0)) continue;
+        q = exp2(floor(log2(q)));
+        lo[c] = floor(lo[c] / q) * q;
+        hi[c] = ceil(hi[c] / q) * q;
+    }
+}
+
+/* The shadow map for camera sd over the scene's casters: kept while neither
+ * changes (time counts only where a mesh is animated). */
+static eng_result cached_shadow(struct eng_frame_cache *c, const eng_scene *s, const eng_shadow_desc *sd,
+                                const eng_mesh *const *meshes, int nm, optics *o, eng_error *err)
+{
+    int animated = 0;
+    for (int i = 0; i < s->nmeshes; i++) animated |= s->meshes[i].kind == ENG_MESH_WAVY;
+    double t = animated ? s->time : 0;
+    int same = c->shadow && !memcmp(&c->sd, sd, sizeof *sd) && c->nm == s->nmeshes && c->time == t &&
+               !memcmp(c->meshes, s->meshes, sizeof *s->meshes * (size_t)s->nmeshes);
+    if (!same) {
+        eng_result r;
+        if (!c->shadow || memcmp(&c->sd, sd, sizeof *sd)) {
+            eng_shadow_destroy(c->shadow);
+            c->shadow = NULL;
+            if ((r = eng_shadow_create(sd, &c->shadow, err))) return r;
+            c->sd = *sd;
+        }
+        c->nm = -1; /* until rendered */
+        if ((r = eng_shadow_render(c->shadow, meshes, nm, err))) return r;
+        c->nm = s->nmeshes;
+        memcpy(c->meshes, s->meshes, sizeof *s->meshes * (size_t)s->nmeshes);
+        c->time = t;
+    }
+    o->shadow = c->shadow;
+    return ENG_OK;
+}
+
+/* The beam and the shadow map: what decides which pixels the occluder lights. */
+static eng_result optics_beam(const eng_scene *s, const eng_mesh *const *meshes, int nm, struct eng_frame_cache *cache,
+                              optics *o, eng_error *err)
 {
     memset(o, 0, sizeof *o);
     o->planar = s->planar_screen;
+    o->borrowed = cache != NULL;
     eng_result r = beam(s, o, err);
     if (r) return r;
-    alf_gather_desc d = {0};
-    d.occ = s->occluder;
-    d.src = s->source;
+    /* The shadow map first: the receivers are the pixels it lets light reach. */
+    if (s->shadows) {
+        /* Depth from the occluder's centre along its normal over the beam. */
+        double ang = 0;
+        for (int k = 0; k < 2; k++) ang = fmax(ang, fabs(atan(o->th0[k])) + atan(o->spread[k]));
+        double fov = fmin(2 * ang + 0.2, 170 * M_PI / 180), tgt[3];
+        for (int k = 0; k < 3; k++) tgt[k] = o->org[k] + o->n[k];
+        eng_shadow_desc sd;
+        memset(&sd, 0, sizeof sd);
+        sd.camera = eng_camera_look_at(o->org, tgt, o->v, fov, 1e-5, 100);
+        sd.w = sd.h = 1024;
+        if (cache) r = cached_shadow(cache, s, &sd, meshes, nm, o, err);
+        else if (!(r = eng_shadow_create(&sd, &o->shadow, err))) r = eng_shadow_render(o->shadow, meshes, nm, err);
+        if (r) {
+            optics_free(o);
+            return r;
+        }
+    }
+    return ENG_OK;
+}
+
+/* The gather desc for the pixels the occluder lights (d's lambda unset);
+ * returns how many they are. */
+static long surface_desc(const eng_scene *s, const eng_gbuffer *gb, optics *o, alf_method method, int levels,
+                         alf_gather_desc *dp)
+{
+    alf_gather_desc d;
+    memset(&d, 0, sizeof d); /* a cache key: padding too */
+    memcpy(&d.occ, &s->occluder, sizeof d.occ);
+    memcpy(&d.src, &s->source, sizeof d.src);
     d.method = method;
     d.levels = levels;
     d.samples = s->render.samples;
     d.tol = s->render.tol;
-    /* Receivers: the visible pixels inside the beam, in the occluder frame. */
-    alf_error ae;
+    /* Receivers: the visible pixels the occluder lights (inside its beam,
+     * not in shadow), in the occluder frame. */
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY}, th[2] = {0, 0};
     long count = 0;
     for (long k = 0; k < (long)gb->w * gb->h; k++) {
         if (gb->id[k] < 0) continue;
         double p[3];
-        to_local(o, gb->pos + 3 * k, p);
-        if (!in_beam(o, p)) continue;
+        if (!lit_at(o, gb->pos + 3 * k, p)) continue;
         for (int c = 0; c < 3; c++) lo[c] = fmin(lo[c], p[c]), hi[c] = fmax(hi[c], p[c]);
         /* theta2 - theta1 at the occluder's edges: the angles this pixel needs */
         for (int c = 0; c < 2; c++)
@@ -184,7 +344,7 @@ static eng_result optics_make(const eng_scene *s, const eng_gbuffer *gb, const e
             }
         count++;
     }
-    if (count == 0) return ENG_OK; /* nothing visible is lit by the occluder */
+    if (count == 0) return 0; /* nothing visible is lit by the occluder */
     if (!o->planar) {
         /* Room for moving meshes: a plan that still holds when the surface
          * moves a little lets accumulation keep its history. */
@@ -193,6 +353,9 @@ static eng_result optics_make(const eng_scene *s, const eng_gbuffer *gb, const e
             lo[c] = c == 2 ? fmax(lo[c] - m, 0.5 * lo[c]) : lo[c] - m;
             hi[c] += m;
         }
+        snap_box(lo, hi);
+        for (int c = 0; c < 2; c++)
+            if (th[c] > 0) th[c] = exp2(ceil(4 * log2(th[c])) / 4);
     }
     memcpy(d.receivers.lo, lo, sizeof lo);
     memcpy(d.receivers.hi, hi, sizeof hi);
@@ -203,27 +366,27 @@ static eng_result optics_make(const eng_scene *s, const eng_gbuffer *gb, const e
      * that costs more than it saves (an accumulating viewer re-plans seldom,
      * so allow it a few hundred frames) */
     d.receiver_count = count * (levels > 1 ? 256 : 16);
+    if (!o->planar) d.receiver_count = 1L << (int)ceil(log2((double)d.receiver_count));
+    memcpy(dp, &d, sizeof d);
+    return count;
+}
+
+static eng_result optics_make(const eng_scene *s, const eng_gbuffer *gb, const eng_mesh *const *meshes, int nm,
+                              alf_method method, int levels, struct eng_frame_cache *cache, optics *o,
+                              eng_error *err)
+{
+    eng_result r = optics_beam(s, meshes, nm, cache, o, err);
+    if (r) return r;
+    alf_gather_desc d;
+    if (surface_desc(s, gb, o, method, levels, &d) == 0) return ENG_OK;
+    alf_error ae;
     o->nl = s->spectrum.n;
     for (int l = 0; l < o->nl; l++) {
         d.lambda = s->spectrum.lambda[l];
-        if (alf_gather_create(&d, &o->g[l], &ae)) {
+        if (cached_gather(cache, &d, &o->g[l], &ae)) {
             o->nl = l;
             optics_free(o);
             return eng_fail(err, ENG_ERR_PARAM, "%s at %.1f nm: %s", s->name, d.lambda * 1e9, ae.msg);
-        }
-    }
-    if (s->shadows) {
-        /* Depth from the occluder's centre along its normal over the beam. */
-        double ang = 0;
-        for (int k = 0; k < 2; k++) ang = fmax(ang, fabs(atan(o->th0[k])) + atan(o->spread[k]));
-        double fov = fmin(2 * ang + 0.2, 170 * M_PI / 180), tgt[3];
-        for (int k = 0; k < 3; k++) tgt[k] = o->org[k] + o->n[k];
-        eng_shadow_desc sd = {0};
-        sd.camera = eng_camera_look_at(o->org, tgt, o->v, fov, 1e-5, 100);
-        sd.w = sd.h = 1024;
-        if ((r = eng_shadow_create(&sd, &o->shadow, err)) || (r = eng_shadow_render(o->shadow, meshes, nm, err))) {
-            optics_free(o);
-            return r;
         }
     }
     return ENG_OK;
@@ -231,53 +394,100 @@ static eng_result optics_make(const eng_scene *s, const eng_gbuffer *gb, const e
 
 /* Lens: the edge response per wavelength, E(X) = int_{-inf}^X LSF / int LSF,
  * by the trapezoid rule on a grid far finer than the PSF's first zero. */
+/* The edge response at one wavelength over the sensor's w columns,
+ * E(X) = int_{-inf}^X LSF / int LSF, by the trapezoid rule on a grid far
+ * finer than the PSF's first zero. cache NULL: the gather is made and freed
+ * here. plan, if not NULL, gets the gather's plan. */
+static eng_result edge_row(const eng_scene *s, double lam, struct eng_frame_cache *cache, int w, double *row,
+                           alf_plan *plan, eng_error *err)
+{
+    double sx = s->screen[0], a = s->occluder.x.width, z0 = lam * s->focal / a;
+    double R = fmax(0.5 * sx + 40 * z0, 80 * z0), h = z0 / 8;
+    int n = (int)ceil(2 * R / h) + 1;
+    alf_gather_desc d;
+    memset(&d, 0, sizeof d); /* a cache key */
+    memcpy(&d.occ, &s->occluder, sizeof d.occ);
+    d.occ.y.kind = ALF_TX_OPEN;
+    memcpy(&d.src, &s->source, sizeof d.src);
+    d.lambda = lam;
+    d.method = ALF_METHOD_SEPARABLE;
+    d.samples = s->render.samples;
+    d.tol = s->render.tol;
+    d.receivers.lo[0] = -R, d.receivers.hi[0] = R;
+    d.receivers.lo[2] = d.receivers.hi[2] = s->focal;
+    alf_gather *g;
+    alf_error ae;
+    if (cached_gather(cache, &d, &g, &ae)) return eng_fail(err, ENG_ERR_PARAM, "%s: %s", s->name, ae.msg);
+    if (plan) *plan = *alf_gather_plan(g);
+    double *cum = malloc(sizeof *cum * (size_t)n), *lsf = malloc(sizeof *lsf * (size_t)n);
+    if (!cum || !lsf) {
+        free(cum), free(lsf);
+        if (!cache) alf_gather_destroy(g);
+        return eng_fail(err, ENG_ERR_ALLOC, "lens: out of memory");
+    }
+#pragma omp parallel for schedule(static)
+    for (int i = 0; i < n; i++) lsf[i] = alf_gather_axis(g, 0, -R + i * h, s->focal);
+    cum[0] = 0;
+    for (int i = 1; i < n; i++) cum[i] = cum[i - 1] + 0.5 * h * (lsf[i - 1] + lsf[i]);
+    for (int i = 0; i < w; i++) {
+        double X = -0.5 * sx + (i + 0.5) * sx / w, u = (X + R) / h;
+        int k = (int)floor(u);
+        double e = k < 0 ? 0 : k >= n - 1 ? cum[n - 1] : cum[k] + (u - k) * (cum[k + 1] - cum[k]);
+        row[i] = e / cum[n - 1];
+    }
+    free(cum), free(lsf);
+    if (!cache) alf_gather_destroy(g);
+    return ENG_OK;
+}
+
+/* Lens: the edge response per wavelength, the same in every row. */
 static eng_result lens_edge(const eng_scene *s, eng_frame *f, eng_error *err)
 {
     int w = f->w, nl = s->spectrum.n;
-    double sx = s->screen[0];
+    double *row = malloc(sizeof *row * (size_t)w);
+    if (!row) return eng_fail(err, ENG_ERR_ALLOC, "lens: out of memory");
     for (int l = 0; l < nl; l++) {
-        double lam = s->spectrum.lambda[l], a = s->occluder.x.width, z0 = lam * s->focal / a;
-        double R = fmax(0.5 * sx + 40 * z0, 80 * z0), h = z0 / 8;
-        int n = (int)ceil(2 * R / h) + 1;
-        alf_gather_desc d = {0};
-        d.occ = s->occluder;
-        d.occ.y.kind = ALF_TX_OPEN;
-        d.src = s->source;
-        d.lambda = lam;
-        d.method = ALF_METHOD_SEPARABLE;
-        d.samples = s->render.samples;
-        d.tol = s->render.tol;
-        d.receivers.lo[0] = -R, d.receivers.hi[0] = R;
-        d.receivers.lo[2] = d.receivers.hi[2] = s->focal;
-        alf_gather *g;
-        alf_error ae;
-        if (alf_gather_create(&d, &g, &ae)) return eng_fail(err, ENG_ERR_PARAM, "%s: %s", s->name, ae.msg);
-        if (l == 0) f->plan = *alf_gather_plan(g);
-        double *cum = malloc(sizeof *cum * (size_t)n), *lsf = malloc(sizeof *lsf * (size_t)n);
-        if (!cum || !lsf) {
-            free(cum), free(lsf), alf_gather_destroy(g);
-            return eng_fail(err, ENG_ERR_ALLOC, "lens: out of memory");
+        eng_result r = edge_row(s, s->spectrum.lambda[l], f->cache, w, row, l == 0 ? &f->plan : NULL, err);
+        if (r) {
+            free(row);
+            return r;
         }
-#pragma omp parallel for schedule(static)
-        for (int i = 0; i < n; i++) lsf[i] = alf_gather_axis(g, 0, -R + i * h, s->focal);
-        cum[0] = 0;
-        for (int i = 1; i < n; i++) cum[i] = cum[i - 1] + 0.5 * h * (lsf[i - 1] + lsf[i]);
-        for (int i = 0; i < w; i++) {
-            double X = -0.5 * sx + (i + 0.5) * sx / w, u = (X + R) / h;
-            int k = (int)floor(u);
-            double e = k < 0 ? 0 : k >= n - 1 ? cum[n - 1] : cum[k] + (u - k) * (cum[k + 1] - cum[k]);
-            e /= cum[n - 1];
-            for (int j = 0; j < f->h; j++) f->irr[((size_t)j * w + i) * nl + l] = (float)e;
-        }
-        free(cum), free(lsf);
-        alf_gather_destroy(g);
+        for (int i = 0; i < w; i++)
+            for (int j = 0; j < f->h; j++) f->irr[((size_t)j * w + i) * nl + l] = (float)row[i];
     }
+    free(row);
     for (long k = 0; k < (long)f->w * f->h; k++) {
         double rgb[3], irr[ALF_MAX_WAVELENGTHS];
         for (int l = 0; l < nl; l++) irr[l] = f->irr[k * nl + l];
         alf_spectrum_resolve(&s->spectrum, irr, rgb);
         for (int c = 0; c < 3; c++) f->rgb[3 * k + c] = (float)rgb[c];
     }
+    return ENG_OK;
+}
+
+/* The fabric's gather at one wavelength: the curtain lit along its normal,
+ * receivers at a Fraunhofer distance *Z = 100 W^2 / lambda over the angles
+ * the camera sees around a light. */
+static eng_result fabric_desc(const eng_scene *s, int w, int h, double lam, alf_gather_desc *d, double *Z,
+                              eng_error *err)
+{
+    double ty = tan(0.5 * s->camera.fovy), asp = s->camera.aspect > 0 ? s->camera.aspect : (double)w / h;
+    double tx = ty * asp, W = fmax(s->occluder.x.width, s->occluder.y.width);
+    *Z = 100 * W * W / lam;
+    memset(d, 0, sizeof *d); /* a cache key */
+    memcpy(&d->occ, &s->occluder, sizeof d->occ);
+    double fu[3], fv[3];
+    d->src.kind = ALF_SOURCE_PLANE;
+    alf_error fe;
+    if (alf_occluder_frame(&d->occ, fu, fv, d->src.dir, &fe)) return eng_fail(err, ENG_ERR_PARAM, "%s: %s", s->name, fe.msg);
+    d->lambda = lam;
+    d->method = ALF_METHOD_SEPARABLE;
+    d->samples = s->render.samples;
+    d->tol = s->render.tol > 0 ? s->render.tol : 1e-3;
+    double reach = 2.2 * fmax(tx, ty);
+    d->receivers.lo[0] = d->receivers.lo[1] = -reach * *Z;
+    d->receivers.hi[0] = d->receivers.hi[1] = reach * *Z;
+    d->receivers.lo[2] = d->receivers.hi[2] = *Z;
     return ENG_OK;
 }
 
@@ -293,7 +503,6 @@ static eng_result fabric(const eng_scene *s, const eng_gbuffer *gb, eng_frame *f
     eng_camera_basis(&s->camera, right, up, fwd);
     double ty = tan(0.5 * s->camera.fovy), asp = s->camera.aspect > 0 ? s->camera.aspect : (double)w / h;
     double tx = ty * asp;
-    double W = fmax(s->occluder.x.width, s->occluder.y.width);
     /* Power per steradian E I Z^2 over the pupil (the tile) is the radiance
      * a pixel sees: E F(theta_x) F(theta_y) / (Wx Wy). */
     double pupil = 1.0 / (s->occluder.x.width * s->occluder.y.width);
@@ -304,28 +513,16 @@ static eng_result fabric(const eng_scene *s, const eng_gbuffer *gb, eng_frame *f
         return eng_fail(err, ENG_ERR_ALLOC, "fabric: out of memory");
     }
     for (int l = 0; l < nl; l++) {
-        double lam = s->spectrum.lambda[l], Z = 100 * W * W / lam;
-        alf_gather_desc d = {0};
-        d.occ = s->occluder;
-        /* lit along the occluder's normal */
-        double fu[3], fv[3];
-        d.src.kind = ALF_SOURCE_PLANE;
-        alf_error fe;
-        if (alf_occluder_frame(&d.occ, fu, fv, d.src.dir, &fe)) {
+        double lam = s->spectrum.lambda[l], Z;
+        alf_gather_desc d;
+        eng_result r = fabric_desc(s, w, h, lam, &d, &Z, err);
+        if (r) {
             free(fx), free(fy);
-            return eng_fail(err, ENG_ERR_PARAM, "%s: %s", s->name, fe.msg);
+            return r;
         }
-        d.lambda = lam;
-        d.method = ALF_METHOD_SEPARABLE;
-        d.samples = s->render.samples;
-        d.tol = s->render.tol > 0 ? s->render.tol : 1e-3;
-        double reach = 2.2 * fmax(tx, ty);
-        d.receivers.lo[0] = d.receivers.lo[1] = -reach * Z;
-        d.receivers.hi[0] = d.receivers.hi[1] = reach * Z;
-        d.receivers.lo[2] = d.receivers.hi[2] = Z;
         alf_gather *g;
         alf_error ae;
-        if (alf_gather_create(&d, &g, &ae)) {
+        if (cached_gather(f->cache, &d, &g, &ae)) {
             free(fx), free(fy);
             return eng_fail(err, ENG_ERR_PARAM, "%s: %s", s->name, ae.msg);
         }
@@ -349,7 +546,6 @@ static eng_result fabric(const eng_scene *s, const eng_gbuffer *gb, eng_frame *f
                 cy[j] = Z * alf_gather_axis(g, 1, th * Z, Z);
             }
         }
-        alf_gather_destroy(g);
     }
 #pragma omp parallel for schedule(static)
     for (int j = 0; j < h; j++)
@@ -375,12 +571,6 @@ static eng_result fabric(const eng_scene *s, const eng_gbuffer *gb, eng_frame *f
 }
 
 /* Direct light and the ALF irradiance at each visible pixel, one tile per task. */
-/* Lit by the occluder: inside its beam and not shadowed; loc gets p in the occluder frame. */
-static int lit_at(const optics *o, const double p[3], double loc[3])
-{
-    to_local(o, p, loc);
-    return in_beam(o, loc) && (!o->shadow || eng_shadow_visible(o->shadow, p, 2e-5));
-}
 
 /* The pixel's footprint in the occluder frame: half its extent along X and
  * Y, from the neighbouring pixels of the same surface. */
@@ -405,9 +595,9 @@ static void footprint(const optics *o, const eng_gbuffer *gb, int i, int j, cons
  * rule with enough points for the finest fringe, span / (lambda Z), 4 to a
  * period. Returns the point value where a pixel resolves the fringes. */
 static double filtered(const alf_gather *g, const optics *o, double lambda, const double loc[3], const double half[2],
-                       double point)
+                       double point, int n[2], double *fringe_px)
 {
-    int n[2];
+    *fringe_px = INFINITY;
     const alf_plan *pl = alf_gather_plan(g);
     for (int c = 0; c < 2; c++) {
         /* with a table a point costs O(1); without, a whole gather: then a
@@ -416,6 +606,7 @@ static double filtered(const alf_gather *g, const optics *o, double lambda, cons
         double f = 2 * o->half[c] / (lambda * loc[2]);
         double want = ceil(2 * half[c] * f * 4);
         n[c] = want > cap ? cap : (int)want;
+        if (half[c] > 0) *fringe_px = fmin(*fringe_px, 1.0 / (2 * half[c] * f));
     }
     if (n[0] <= 1 && n[1] <= 1) return point;
     double m[2];
@@ -439,7 +630,11 @@ static void shade_surface(const eng_scene *s, const eng_gbuffer *gb, const optic
 {
     eng_tile_grid grid = gb->grid;
     int nl = f->nl;
-#pragma omp parallel for schedule(dynamic, 1)
+    long nlit = 0, nfilt = 0;
+    int np0 = 0, np1 = 0;
+    double fringe = INFINITY;
+#pragma omp parallel for schedule(dynamic, 1) reduction(+ : nlit, nfilt) reduction(max : np0, np1) \
+    reduction(min : fringe)
     for (int t = 0; t < grid.count; t++) {
         eng_rect r = eng_tile_grid_rect(&grid, t);
         for (int j = r.y0; j < r.y1; j++)
@@ -475,11 +670,23 @@ static void shade_surface(const eng_scene *s, const eng_gbuffer *gb, const optic
                         /* The raw frame keeps point samples; the picture
                          * integrates each pixel's footprint where fringes are
                          * finer than it (the separable and table gathers). */
+                        nlit++;
                         if (lit ? lit[k] == 2 : s->render.method != ALF_METHOD_BRUTE) {
-                            double half[2];
+                            double half[2], fr = INFINITY;
+                            int n[2] = {0, 0};
                             footprint(o, gb, i, j, loc, half);
-                            for (int l = 0; l < nl; l++)
-                                irr[l] = filtered(o->g[l], o, s->spectrum.lambda[l], loc, half, irr[l]);
+                            for (int l = 0; l < nl; l++) {
+                                int nw[2];
+                                double fw;
+                                irr[l] = filtered(o->g[l], o, s->spectrum.lambda[l], loc, half, irr[l], nw, &fw);
+                                for (int c = 0; c < 2; c++) n[c] = nw[c] > n[c] ? nw[c] : n[c];
+                                fr = fmin(fr, fw);
+                            }
+                            if (n[0] > 1 || n[1] > 1) {
+                                nfilt++;
+                                np0 = n[0] > np0 ? n[0] : np0, np1 = n[1] > np1 ? n[1] : np1;
+                                fringe = fmin(fringe, fr);
+                            }
                         }
                         /* Surface irradiance: I cos, the angle between the normal
                          * and the way back to the occluder. A planar screen is
@@ -496,6 +703,10 @@ static void shade_surface(const eng_scene *s, const eng_gbuffer *gb, const optic
                 for (int q = 0; q < 3; q++) out[q] = (float)(gb->albedo[3 * k + q] / M_PI * e[q]);
             }
     }
+    f->lit = nlit, f->filtered = nfilt;
+    f->filter_points[0] = np0, f->filter_points[1] = np1;
+    f->fringe_pixels = nfilt ? fringe : 0;
+    f->receivers = o->box;
 }
 
 static void resolve(const eng_scene *s, eng_frame *f)
@@ -583,9 +794,14 @@ eng_result eng_frame_render(const eng_scene *s, eng_frame *f, eng_error *err)
                     s->render.w, s->render.h, s->spectrum.n);
     memset(f->irr, 0, sizeof *f->irr * (size_t)f->w * f->h * f->nl);
     memset(&f->plan, 0, sizeof f->plan);
+    f->lit = f->filtered = 0;
+    f->filter_points[0] = f->filter_points[1] = 0;
+    f->fringe_pixels = 0;
+    memset(&f->receivers, 0, sizeof f->receivers);
 
     gpass gp;
     optics o = {0};
+    cache_begin(f->cache);
     if ((r = gpass_run(s, f->w, f->h, &gp, err))) goto done;
     double t1 = omp_get_wtime();
 
@@ -595,7 +811,7 @@ eng_result eng_frame_render(const eng_scene *s, eng_frame *f, eng_error *err)
         r = fabric(s, gp.gb, f, err);
     } else {
         if (s->has_occluder && (r = optics_make(s, gp.gb, (const eng_mesh *const *)gp.meshes, gp.nm, s->render.method,
-                                                s->render.levels, &o, err)))
+                                                s->render.levels, f->cache, &o, err)))
             goto done;
         if (o.nl > 0) f->plan = *alf_gather_plan(o.g[0]);
         shade_surface(s, gp.gb, &o, NULL, f);
@@ -607,7 +823,14 @@ eng_result eng_frame_render(const eng_scene *s, eng_frame *f, eng_error *err)
     f->ms_shade = 1e3 * (t2 - t1);
     f->ms_total = 1e3 * (t2 - t0);
     summarise(s, f);
+    size_t sl = strlen(f->summary);
+    snprintf(f->summary + sl, sizeof f->summary - sl, "; gathers: %d kept, %d planned", f->cache->reused,
+             f->cache->planned);
 done:
+    f->gathers_reused = f->cache->reused;
+    f->gathers_planned = f->cache->planned;
+    if (r) cache_clear(f->cache); /* a failed render keeps nothing */
+    else cache_end(f->cache);
     optics_free(&o);
     gpass_free(&gp);
     return r;
@@ -774,7 +997,7 @@ eng_result eng_accum_step(eng_accum *a, const eng_scene *s, long budget, int tem
         a->nl = s->spectrum.n;
         a->have = 0;
         if (s->has_occluder && (r = optics_make(s, gp.gb, (const eng_mesh *const *)gp.meshes, gp.nm,
-                                                ALF_METHOD_SEPARABLE, a->L, &a->o, err))) {
+                                                ALF_METHOD_SEPARABLE, a->L, NULL, &a->o, err))) {
             gpass_free(&gp);
             return r;
         }
@@ -896,5 +1119,130 @@ eng_result eng_accum_step(eng_accum *a, const eng_scene *s, long budget, int tem
     a->st.reset = reset;
     a->st.reused = lit_n ? (double)kept / lit_n : 0.0;
     summarise(s, f);
+    return ENG_OK;
+}
+
+/* ------------------------------------------------------- wavelength count */
+
+/* The band a spectrum of equal bins covers, in nm. */
+static void spectrum_band(const alf_spectrum *sp, double *lo, double *hi)
+{
+    double bin = sp->n > 1 ? (sp->lambda[sp->n - 1] - sp->lambda[0]) / (sp->n - 1) : 0;
+    *lo = (sp->lambda[0] - 0.5 * bin) * 1e9, *hi = (sp->lambda[sp->n - 1] + 0.5 * bin) * 1e9;
+}
+
+/* Lens: the colour test on what the sensor shows, the edge response. The
+ * same rule as alf_spectrum_choose: the smallest count whose columns are
+ * within max_de of 31 wavelengths' (colours over the reference's peak). */
+static eng_result lens_wavelengths(const eng_scene *s, double lo, double hi, double max_de, alf_spectrum_choice *c,
+                                   eng_error *err)
+{
+    static const int counts[] = {3, 4, 5, 7, 9, 11, 15, 21};
+    const int ref_n = 31, nc = (int)(sizeof counts / sizeof *counts);
+    int w = s->render.w;
+    double *row = malloc(sizeof *row * (size_t)w * ALF_MAX_WAVELENGTHS);
+    double *ref = malloc(sizeof *ref * 3 * (size_t)w), *rgb = malloc(sizeof *rgb * 3 * (size_t)w);
+    eng_result r = ENG_OK;
+    if (!row || !ref || !rgb) {
+        r = eng_fail(err, ENG_ERR_ALLOC, "lens: out of memory");
+        goto out;
+    }
+    double peak = 0;
+    for (int q = -1; q < nc; q++) {
+        int n = q < 0 ? ref_n : counts[q];
+        alf_spectrum sp;
+        alf_error ae;
+        if (alf_spectrum_make(&sp, n, lo, hi, &ae)) continue; /* cannot be white-balanced */
+        for (int l = 0; l < n; l++)
+            if ((r = edge_row(s, sp.lambda[l], NULL, w, row + (size_t)l * w, NULL, err))) goto out;
+        double *dst = q < 0 ? ref : rgb, worst = 0;
+        for (int i = 0; i < w; i++) {
+            double irr[ALF_MAX_WAVELENGTHS];
+            for (int l = 0; l < n; l++) irr[l] = row[(size_t)l * w + i];
+            alf_spectrum_resolve(&sp, irr, dst + 3 * i);
+            if (q < 0)
+                for (int k = 0; k < 3; k++) peak = fmax(peak, dst[3 * i + k]);
+        }
+        if (q < 0) continue;
+        for (int i = 0; i < w && peak > 0; i++) {
+            double a[3], b[3];
+            for (int k = 0; k < 3; k++) a[k] = fmax(0, rgb[3 * i + k] / peak), b[k] = fmax(0, ref[3 * i + k] / peak);
+            worst = fmax(worst, alf_delta_e76(a, b));
+        }
+        if (c->ntried < 12) c->tried[c->ntried] = n, c->delta_e[c->ntried++] = worst;
+        if (n == 7) c->delta_e_7 = worst;
+        if (c->n == 0 && worst <= max_de) c->n = n;
+    }
+    c->reference_n = ref_n;
+    c->probes = w;
+    if (c->n == 0) c->n = ref_n;
+    {
+        int q = 0;
+        while (q < c->ntried && c->tried[q] != c->n) q++;
+        int len = snprintf(c->reason, sizeof c->reason, "chose %d wavelengths: ", c->n);
+        if (q < c->ntried)
+            len += snprintf(c->reason + len, sizeof c->reason - (size_t)len, "worst Delta E76 %.3g <= %.2g against %d",
+                            c->delta_e[q], max_de, ref_n);
+        else
+            len += snprintf(c->reason + len, sizeof c->reason - (size_t)len, "no count below %d reaches Delta E76 <= %.2g",
+                            ref_n, max_de);
+        len += snprintf(c->reason + len, sizeof c->reason - (size_t)len, " over %d sensor columns of the edge response", w);
+        if (q > 0 && q <= c->ntried)
+            snprintf(c->reason + len, sizeof c->reason - (size_t)len, "; %d gives %.3g", c->tried[q - 1],
+                     c->delta_e[q - 1]);
+    }
+out:
+    free(row), free(ref), free(rgb);
+    return r;
+}
+
+eng_result eng_scene_plan_wavelengths(eng_scene *s, double max_delta_e, alf_spectrum_choice *out, eng_error *err)
+{
+    eng_result r;
+    alf_spectrum_choice c;
+    memset(&c, 0, sizeof c);
+    c.n = s->spectrum.n;
+    c.max_delta_e = max_delta_e > 0 ? max_delta_e : 2.3;
+    if ((r = eng_scene_check(s, err))) return r;
+    if (!s->spectrum_auto || !s->has_occluder) {
+        snprintf(c.reason, sizeof c.reason, "%d wavelength%s, as the scene sets", c.n, c.n == 1 ? "" : "s");
+        *out = c;
+        return ENG_OK;
+    }
+    double lo, hi;
+    spectrum_band(&s->spectrum, &lo, &hi);
+    alf_gather_desc d;
+    alf_error ae;
+    int choose = 1;
+    if (s->shading == ENG_SHADE_LENS_EDGE) {
+        c.n = 0;
+        if ((r = lens_wavelengths(s, lo, hi, c.max_delta_e, &c, err))) return r;
+        choose = 0;
+    } else if (s->shading == ENG_SHADE_FABRIC) {
+        double Z;
+        if ((r = fabric_desc(s, s->render.w, s->render.h, 550e-9, &d, &Z, err))) return r;
+    } else {
+        gpass gp;
+        optics o;
+        if ((r = gpass_run(s, s->render.w, s->render.h, &gp, err)) ||
+            (r = optics_beam(s, (const eng_mesh *const *)gp.meshes, gp.nm, NULL, &o, err))) {
+            gpass_free(&gp);
+            return r;
+        }
+        long lit = surface_desc(s, gp.gb, &o, ALF_METHOD_SEPARABLE, 1, &d);
+        optics_free(&o);
+        gpass_free(&gp);
+        if (lit == 0) {
+            snprintf(c.reason, sizeof c.reason, "%d wavelengths: no pixel is lit by the occluder to test", c.n);
+            *out = c;
+            return ENG_OK;
+        }
+    }
+    if (choose && alf_spectrum_choose(&d, lo, hi, c.max_delta_e, &c, &ae))
+        return eng_fail(err, ENG_ERR_PARAM, "%s: wavelengths: %s", s->name, ae.msg);
+    if (alf_spectrum_make(&s->spectrum, c.n, lo, hi, &ae))
+        return eng_fail(err, ENG_ERR_PARAM, "%s: %d wavelengths: %s", s->name, c.n, ae.msg);
+    s->spectrum_auto = 0;
+    *out = c;
     return ENG_OK;
 }

@@ -98,6 +98,7 @@ typedef struct eng_scene {
     alf_source source;
     double source_scale;    /* the diffracted light's irradiance at the occluder */
     alf_spectrum spectrum;
+    int spectrum_auto;      /* white light whose count eng_scene_plan_wavelengths picks (spectrum holds 7 till then) */
     eng_shading shading;
     double focal;           /* LENS_EDGE: focal length, m; sensor pixel pitch below */
     double pixel_pitch;     /* LENS_EDGE, FABRIC: m per pixel on the sensor */
@@ -119,7 +120,7 @@ typedef struct eng_scene_overrides {
     double light_deg[2];    /* box: the distant source's direction, polar and azimuth */
     double time;            /* wavy */
     int white;              /* 1: white light */
-    int wavelengths;        /* count for white light; 0: 7 */
+    int wavelengths;        /* count for white light; 0: the planner's (see eng_scene_plan_wavelengths) */
     int have_light, have_time;
 } eng_scene_overrides;
 
@@ -132,6 +133,16 @@ eng_result eng_scene_load(const char *path, eng_scene *s, eng_error *err);
 /* Checks every field of a scene (called by the two above and by render). */
 eng_result eng_scene_check(const eng_scene *s, eng_error *err);
 
+/* For white light whose count is the planner's (s->spectrum_auto): the
+ * colour-convergence test of alf_spectrum_choose over the receivers this
+ * view lights (the visible pixels in the beam; the lens's sensor line; the
+ * fabric's far field) picks the smallest count within max_delta_e (CIE76;
+ * 0: 2.3, one just-noticeable difference) of 31 wavelengths, sets
+ * s->spectrum to it and clears spectrum_auto. A scene with a fixed count,
+ * one wavelength or no lit pixel is left as it is; *out then says why
+ * (out->n is the scene's count, ntried 0). */
+eng_result eng_scene_plan_wavelengths(eng_scene *s, double max_delta_e, alf_spectrum_choice *out, eng_error *err);
+
 /* ----------------------------------------------------------------- frames */
 
 typedef struct eng_frame {
@@ -142,11 +153,24 @@ typedef struct eng_frame {
     alf_plan plan;          /* the first wavelength's plan */
     char summary[512];      /* one line: time, samples and why, wavelengths */
     double ms_gbuffer, ms_shade, ms_total;
+    long lit;               /* pixels the occluder's light reaches */
+    long filtered;          /* of them, how many the picture filters over their footprint */
+    int filter_points[2];   /* most points a filtered pixel used per axis */
+    double fringe_pixels;   /* finest fringe period over the pixel footprint among filtered pixels */
+    alf_box receivers;      /* the box the gathers were planned for (occluder frame) */
+    int gathers_reused;     /* of this render's gathers, how many the frame kept from its last */
+    int gathers_planned;    /* and how many it planned afresh */
+    struct eng_frame_cache *cache;  /* private: what the last render planned (see eng_frame_render) */
 } eng_frame;
 
 eng_result eng_frame_create(int w, int h, int nl, eng_frame **out, eng_error *err);
 void eng_frame_destroy(eng_frame *f);
-/* Renders scene s at its render settings into f (f's size must match). */
+/* Renders scene s at its render settings into f (f's size must match).
+ * The frame keeps the gathers and the shadow map this render planned; the
+ * next render of f reuses each one whose every input is unchanged (an
+ * animation whose surfaces move within the plan's receiver box, snapped to a
+ * coarse grid so small motions give the same box, replans nothing). Reuse
+ * never changes a byte: the output equals a fresh frame's. */
 eng_result eng_frame_render(const eng_scene *s, eng_frame *f, eng_error *err);
 /* Raw PFM: 'Pf' of the irradiance for one wavelength, else 'PF' linear sRGB. */
 eng_result eng_frame_write_pfm(const eng_frame *f, const char *path, eng_error *err);

@@ -1,32 +1,13 @@
 /* test_accum.c - progressive refinement and temporal accumulation. */
 #include "check.h"
 #include "eng_scene.h"
+#include "frames.h"
 #include <omp.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #define LEVELS 4
-
-static eng_scene scene(const char *name, const eng_scene_overrides *o, int w, int h)
-{
-    eng_scene s;
-    eng_error e;
-    if (eng_scene_builtin(name, o, &s, &e)) {
-        printf("%s: %s\n", name, e.msg);
-        exit(1);
-    }
-    s.render.w = w, s.render.h = h;
-    return s;
-}
-
-static eng_frame *frame_for(const eng_scene *s)
-{
-    eng_frame *f;
-    eng_error e;
-    if (eng_frame_create(s->render.w, s->render.h, s->spectrum.n, &f, &e)) exit(1);
-    return f;
-}
 
 static void step(eng_accum *a, const eng_scene *s, long budget, int temporal, eng_frame *f)
 {
