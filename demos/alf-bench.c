@@ -1563,7 +1563,12 @@ static void target(const char *name, const char *scene, double measured, double 
 
 /* Median whole-frame time of eng_frame_render (after one warm-up frame);
  * also the medians of its G-buffer and shading parts. */
-static double frame_ms(eng_scene *es, int reps, double dt, double *gbuf, double *shade, char *summary, size_t sl)
+/* Median time of eng_frame_render over reps frames rendered into one frame
+ * after a first (cold) one, as an application renders: the frame keeps what
+ * it planned. dt advances the scene's time per frame (animation). *cold gets
+ * the first frame's time and *planned the gathers planned after it. */
+static double frame_ms(eng_scene *es, int reps, double dt, double *gbuf, double *shade, double *cold, int *planned,
+                       char *summary, size_t sl)
 {
     eng_frame *f;
     eng_error ee;
@@ -1571,13 +1576,18 @@ static double frame_ms(eng_scene *es, int reps, double dt, double *gbuf, double 
     if (eng_frame_create(es->render.w, es->render.h, es->spectrum.n, &f, &ee)) return NAN;
     double t0 = es->time;
     int n = 0;
+    if (planned) *planned = 0;
     for (int r = -1; r < reps && n < MAXREP; r++) {
         es->time = t0 + (r + 1) * dt;
         if (eng_frame_render(es, f, &ee)) {
             fprintf(stderr, "alf-bench: %s\n", ee.msg);
             break;
         }
-        if (r < 0) continue;
+        if (r < 0) {
+            if (cold) *cold = f->ms_total;
+            continue;
+        }
+        if (planned) *planned += f->gathers_planned;
         tt[n] = f->ms_total, tg[n] = f->ms_gbuffer, ts[n] = f->ms_shade;
         n++;
     }
@@ -1768,41 +1778,59 @@ static void targets(void)
     eng_scene_overrides ov;
     eng_scene_overrides_init(&ov);
     ov.white = 1;
+    double cold;
+    int planned;
+    ov.wavelengths = 7; /* the target's count; the planner's own choice is measured below */
     if (!eng_scene_builtin("young", &ov, &es, &ee)) {
-        double ms = frame_ms(&es, opt.reps, 0, &g, &sh, sum, sizeof sum);
-        snprintf(note, sizeof note, "eng_frame_render whole frame (G-buffer %.1f ms; shading with 7 tables %.1f ms); %s", g, sh, sum);
+        double ms = frame_ms(&es, opt.reps, 0, &g, &sh, &cold, &planned, sum, sizeof sum);
+        snprintf(note, sizeof note, "eng_frame_render, frames after the first (G-buffer %.1f ms; shading %.1f ms; %d gathers "
+                 "planned in %d frames; the first frame, planning 7 tables, %.0f ms); %s", g, sh, planned, opt.reps, cold, sum);
         target("young 512x512 white 7 wavelengths per frame (renderer)", "young", ms, 50, "ms", 0, note);
     }
     snprintf(note, sizeof note, "receiver evaluation only: 7 tables (tol 1e-3) built in %.1f ms; 262144 x 7 look-ups and the "
              "colour sum in the rest; colour error %.2g of peak against 61 wavelengths (the 7-wavelength quadrature; "
              "the tables add < 1e-3)", young_white_build7, young_white_err7);
     target("young 512x512 white 7 wavelengths per frame (receivers)", "young-white", young_white_ms7, 50, "ms", 0, note);
+    ov.wavelengths = 0;
+    alf_spectrum_choice wc;
+    if (!eng_scene_builtin("young", &ov, &es, &ee) && !eng_scene_plan_wavelengths(&es, 0, &wc, &ee)) {
+        double ms = frame_ms(&es, opt.reps, 0, &g, &sh, &cold, &planned, sum, sizeof sum);
+        snprintf(note, sizeof note, "the planner's count: %s; 7 against 31 wavelengths Delta E %.3g; frames after the first "
+                 "(G-buffer %.1f ms; shading %.1f ms; first frame %.0f ms)", wc.reason, wc.delta_e_7, g, sh, cold);
+        char name[96];
+        snprintf(name, sizeof name, "young 512x512 white, planner's %d wavelengths, per frame (renderer)", wc.n);
+        target(name, "young", ms, 50, "ms", 0, note);
+    }
 
     if (!eng_scene_builtin("wavy", NULL, &es, &ee)) {
-        double ms = frame_ms(&es, opt.reps, 1.0 / 30, &g, &sh, sum, sizeof sum);
-        snprintf(note, sizeof note, "eng_frame_render at t = k/30 s (G-buffer %.1f ms; planning and table %.1f ms of shading "
-                 "rebuilt every frame); %s", g, sh, sum);
+        int reps = opt.reps < 30 ? 30 : opt.reps;
+        double ms = frame_ms(&es, reps, 1.0 / 30, &g, &sh, &cold, &planned, sum, sizeof sum);
+        snprintf(note, sizeof note, "eng_frame_render at t = k/30 s into one frame (G-buffer %.1f ms, the bound; shading %.1f "
+                 "ms; %d gathers planned in %d frames after the first, which planned the table in %.0f ms); %s", g, sh,
+                 planned, reps, cold, sum);
         target("wavy 512x512 animated (renderer)", "wavy", 1e3 / ms, 30, "fps", 1, note);
     }
     {
         double err = NAN, gms = NAN;
         char why[1200] = "";
         double ms = wavy_cached_ms(512, &err, &gms, why, sizeof why);
-        snprintf(note, sizeof note, "per frame %.1f ms: rasterising the G-buffer %.1f ms (the bound), beam test and table look-ups "
+        snprintf(note, sizeof note, "own loop, per frame %.1f ms: rasterising the G-buffer %.1f ms, beam test and table look-ups "
                  "the rest; error %.2g of peak vs Fresnel; %.400s", ms, gms, err, why);
-        target("wavy 512x512 animated (table kept across frames)", "wavy", 1e3 / ms, 30, "fps", 1, note);
+        target("wavy 512x512 animated (own loop, one table over 16 frames)", "wavy", 1e3 / ms, 30, "fps", 1, note);
     }
 
     if (!eng_scene_builtin("box", NULL, &es, &ee)) {
         es.render.w = es.render.h = 1024;
-        double ms = frame_ms(&es, opt.reps, 0, &g, &sh, sum, sizeof sum);
-        snprintf(note, sizeof note, "eng_frame_render (G-buffer %.1f ms; shading %.1f ms); %s", g, sh, sum);
+        double ms = frame_ms(&es, opt.reps, 0, &g, &sh, &cold, &planned, sum, sizeof sum);
+        snprintf(note, sizeof note, "eng_frame_render, frames after the first (G-buffer %.1f ms; shading %.1f ms; first frame "
+                 "%.0f ms); %s", g, sh, cold, sum);
         target("box 1024x1024 per frame", "box", ms, 1000, "ms", 0, note);
-        double sh_alf = sh;
+        double sh_alf = sh, cold_alf = cold;
         es.has_occluder = 0;
-        double ms0 = frame_ms(&es, opt.reps, 0, &g, &sh, sum, sizeof sum);
+        double ms0 = frame_ms(&es, opt.reps, 0, &g, &sh, &cold, NULL, sum, sizeof sum);
         snprintf(note, sizeof note, "eng_frame_render shading pass with the occluder %.1f ms vs without %.1f ms (whole frames %.1f / "
-                 "%.1f ms)", sh_alf, sh, ms, ms0);
+                 "%.1f ms; the first frame with the occluder, planning and the shadow map, %.0f ms)", sh_alf, sh, ms, ms0,
+                 cold_alf);
         target("box 1024x1024: shading with ALF / plain diffuse (frame)", "box", sh_alf / sh, 3, "x", 0, note);
     }
     static const char *sc[2] = {"box", "wavy"};

@@ -40,7 +40,9 @@ static void usage(FILE *f)
           "  --slit-width MM --separation MM   young, wavy (two slits along x)\n"
           "  --distance MM           young, aperture, wavy: occluder to screen\n"
           "  --wavelength NM         monochrome wavelength\n"
-          "  --white                 white light: --wavelengths N over 380-780 nm (default 7)\n"
+          "  --white                 white light over 380-780 nm; the planner picks the count\n"
+          "                          (colour test against 31 wavelengths, dE <= 2.3)\n"
+          "  --wavelengths N         fix the count for white light (2..64)\n"
           "  --screen MM             young, aperture: side of the square screen; lens: sensor width\n"
           "  --width MM              aperture, box: aperture width\n"
           "  --fnumber N             lens (f = 18 mm)\n"
@@ -94,6 +96,46 @@ static int pattern_ok(const char *p)
         conv++;
     }
     return conv == 1;
+}
+
+/* --explain: each choice the planner made for this frame, and why. */
+static void explain_frame(const eng_scene *s, const alf_spectrum_choice *wl, const eng_frame *f, int k)
+{
+    if (k == 0) {
+        printf("  wavelengths: %s\n", wl->reason);
+        if (wl->ntried) {
+            printf("  colour test: worst CIE76 Delta E against %d wavelengths over %d probes:", wl->reference_n, wl->probes);
+            for (int q = 0; q < wl->ntried; q++) printf("%s %d: %.2f", q ? "," : "", wl->tried[q], wl->delta_e[q]);
+            printf(" (threshold %.2g; 7 against %d: %.2f)\n", wl->max_delta_e, wl->reference_n, wl->delta_e_7);
+        }
+    }
+    if (k > 0 && f->gathers_planned == 0) {
+        printf("  plan: kept from the frame before (%d gathers)\n", f->gathers_reused);
+        return;
+    }
+    printf("  plan: %s\n", f->plan.reason);
+    if (s->shading != ENG_SHADE_SURFACE) {
+        printf("  filtering: none; %s\n", s->shading == ENG_SHADE_LENS_EDGE
+                                               ? "the lens's edge response is integrated per sensor column"
+                                               : "the fabric's far field is sampled per pixel direction");
+        return;
+    }
+    const alf_box *b = &f->receivers;
+    if (f->lit)
+        printf("  receivers: %ld lit pixels; box X %.4g..%.4g, Y %.4g..%.4g, Z %.4g..%.4g mm%s\n", f->lit,
+               b->lo[0] * 1e3, b->hi[0] * 1e3, b->lo[1] * 1e3, b->hi[1] * 1e3, b->lo[2] * 1e3, b->hi[2] * 1e3,
+               s->planar_screen ? "" : " (padded and snapped so moving surfaces keep the plan)");
+    else
+        printf("  receivers: no visible pixel is lit by the occluder\n");
+    if (s->render.method == ALF_METHOD_BRUTE)
+        printf("  filtering: none (the brute gather is the paper's per-pixel reference)\n");
+    else if (f->filtered)
+        printf("  filtering: %ld of %ld lit pixels averaged over their footprint, fringes down to %.2g pixel; up to %d x "
+               "%d points (a pixel costs %s); the PFM keeps point samples\n",
+               f->filtered, f->lit, f->fringe_pixels, f->filter_points[0], f->filter_points[1],
+               f->plan.x.table_n > 0 ? "a table look-up each, cap 64" : "a whole gather each, cap 4");
+    else if (f->lit)
+        printf("  filtering: none needed, every lit pixel resolves its fringes (4 pixels per period or more)\n");
 }
 
 int main(int argc, char **argv)
@@ -223,6 +265,13 @@ int main(int argc, char **argv)
         return 2;
     }
 
+    /* White light without a count: the planner's colour test picks it. */
+    alf_spectrum_choice wl;
+    if ((r = eng_scene_plan_wavelengths(&s, 0, &wl, &e))) {
+        fprintf(stderr, "alf-render: %s\n", e.msg);
+        return 2;
+    }
+
     eng_frame *fr;
     if (eng_frame_create(s.render.w, s.render.h, s.spectrum.n, &fr, &e)) {
         fprintf(stderr, "alf-render: %s\n", e.msg);
@@ -257,7 +306,7 @@ int main(int argc, char **argv)
             return 1;
         }
         printf("frame %d: %s\n", k, fr->summary);
-        if (explain) printf("  plan: %s\n", fr->plan.reason);
+        if (explain) explain_frame(&s, &wl, fr, k);
         fflush(stdout);
         if (tty && frames > 1) {
             int bar = 40 * (k + 1) / frames;

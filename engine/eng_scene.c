@@ -63,6 +63,7 @@ static eng_result spectrum(eng_scene *s, const eng_scene_overrides *o, double mo
     alf_error ae;
     int white = o && o->white;
     int n = white ? (o->wavelengths > 0 ? o->wavelengths : 7) : 1;
+    s->spectrum_auto = white && o->wavelengths <= 0;
     double nm = o ? pick(o->wavelength_nm, mono_nm) : mono_nm;
     if (alf_spectrum_make(&s->spectrum, n, white ? 380.0 : nm, 780.0, &ae))
         return eng_fail(err, ENG_ERR_PARAM, "%s: %s", s->name, ae.msg);

@@ -771,7 +771,7 @@ static eng_result parse_source(const sf *f, const json_t *v, const char *path, e
     return ENG_OK;
 }
 
-static eng_result parse_wavelengths(const sf *f, const json_t *v, const char *path, alf_spectrum *sp)
+static eng_result parse_wavelengths(const sf *f, const json_t *v, const char *path, alf_spectrum *sp, int *autocount)
 {
     static const char *const all[] = { "nm", "count", "from_nm", "to_nm", NULL };
     static const char *const one[] = { "nm", NULL };
@@ -788,7 +788,10 @@ static eng_result parse_wavelengths(const sf *f, const json_t *v, const char *pa
         join(p, path, "nm");
     } else {
         TRY(check_keys(f, v, path, band, "a band of wavelengths"));
-        TRY(int_key(f, v, path, "count", 1, 2, ALF_MAX_WAVELENGTHS, &n));
+        /* "auto": the planner's colour test picks it (7 until it runs) */
+        const json_t *c = json_object_get(v, "count");
+        if (c && json_is_string(c) && !strcmp(json_string_value(c), "auto")) *autocount = 1, n = 7;
+        else TRY(int_key(f, v, path, "count", 1, 2, ALF_MAX_WAVELENGTHS, &n));
         TRY(num_key(f, v, path, "from_nm", NUM_REQ | NUM_POS, 1.0, &lo, NULL));
         TRY(num_key(f, v, path, "to_nm", NUM_REQ | NUM_POS, 1.0, &hi, NULL));
         join(p, path, "to_nm");
@@ -964,7 +967,7 @@ static eng_result parse_scene(sf *f, const json_t *root, eng_scene *s)
     TRY(vec_key(f, root, "", "ambient", 3, NUM_NONNEG, 1.0, s->ambient, NULL));
     if ((v = json_object_get(root, "occluder"))) TRY(parse_occluder(f, v, "occluder", s));
     if ((v = json_object_get(root, "source"))) TRY(parse_source(f, v, "source", s));
-    if ((v = json_object_get(root, "wavelengths"))) TRY(parse_wavelengths(f, v, "wavelengths", &s->spectrum));
+    if ((v = json_object_get(root, "wavelengths"))) TRY(parse_wavelengths(f, v, "wavelengths", &s->spectrum, &s->spectrum_auto));
     if ((v = json_object_get(root, "shading"))) TRY(parse_shading(f, v, "shading", s));
     TRY(num_key(f, root, "", "time", 0, 1.0, &s->time, NULL));
     TRY(bool_key(f, root, "", "shadows", &s->shadows));

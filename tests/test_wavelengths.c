@@ -1,0 +1,139 @@
+/* test_wavelengths.c - the planner's count of wavelengths for white light.
+ * eng_scene_plan_wavelengths decides from probes; here the decision is
+ * checked on the frames themselves: the chosen count's picture is within the
+ * threshold of 31 wavelengths' pixel by pixel, and the next smaller count
+ * tried is not. */
+#include "check.h"
+#include "eng_scene.h"
+#include "frames.h"
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define RES 128
+
+/* The frame's point-sampled irradiance resolved to linear sRGB per pixel. */
+static double *colours(const eng_scene *s0, int n)
+{
+    eng_scene s = *s0;
+    eng_error e;
+    alf_error ae;
+    double lo = 380, hi = 780;
+    if (alf_spectrum_make(&s.spectrum, n, lo, hi, &ae)) {
+        printf("spectrum %d: %s\n", n, ae.msg);
+        exit(1);
+    }
+    s.spectrum_auto = 0;
+    eng_frame *f;
+    if (eng_frame_create(RES, RES, n, &f, &e) || eng_frame_render(&s, f, &e)) {
+        printf("render %s x %d: %s\n", s.name, n, e.msg);
+        exit(1);
+    }
+    double *rgb = malloc(sizeof *rgb * 3 * RES * RES);
+    for (size_t k = 0; k < (size_t)RES * RES; k++) {
+        double irr[ALF_MAX_WAVELENGTHS];
+        for (int l = 0; l < n; l++) irr[l] = f->irr[k * n + l];
+        alf_spectrum_resolve(&s.spectrum, irr, rgb + 3 * k);
+    }
+    eng_frame_destroy(f);
+    return rgb;
+}
+
+/* Worst CIE76 difference over the pixels, colours over b's peak as the
+ * renderer's auto exposure shows them. */
+static double worst_de(const double *a, const double *b)
+{
+    double peak = 0, w = 0;
+    for (size_t k = 0; k < (size_t)3 * RES * RES; k++) peak = fmax(peak, b[k]);
+    for (size_t k = 0; k < (size_t)RES * RES; k++) {
+        double x[3], y[3];
+        for (int c = 0; c < 3; c++) x[c] = fmax(0, a[3 * k + c] / peak), y[c] = fmax(0, b[3 * k + c] / peak);
+        w = fmax(w, alf_delta_e76(x, y));
+    }
+    return w;
+}
+
+static void planned(const char *name, const eng_scene_overrides *o, const char *label)
+{
+    eng_scene s = scene(name, o, RES, RES);
+    alf_spectrum_choice c;
+    eng_error e;
+    if (eng_scene_plan_wavelengths(&s, 0, &c, &e)) {
+        printf("plan %s: %s\n", label, e.msg);
+        check_true(label, 0, e.msg);
+        return;
+    }
+    char what[400], nm[96];
+    snprintf(nm, sizeof nm, "%s: planned count applied", label);
+    snprintf(what, sizeof what, "n %d, spectrum %d, auto %d; %s", c.n, s.spectrum.n, s.spectrum_auto, c.reason);
+    check_true(nm, c.n == s.spectrum.n && !s.spectrum_auto && c.ntried > 0, what);
+    double *ref = colours(&s, 31), *got = colours(&s, c.n);
+    double de = worst_de(got, ref);
+    snprintf(nm, sizeof nm, "%s: %d wavelengths' frame vs 31's, dE", label, c.n);
+    check_le(nm, de, 1.25 * c.max_delta_e);
+    /* the count tried just below the choice fails on the frame too */
+    int below = 0;
+    for (int q = 0; q < c.ntried; q++)
+        if (c.tried[q] < c.n) below = c.tried[q];
+    if (below) {
+        double *lo = colours(&s, below);
+        double d2 = worst_de(lo, ref);
+        snprintf(nm, sizeof nm, "%s: %d wavelengths' frame vs 31's, dE", label, below);
+        snprintf(what, sizeof what, "%.3g > %.3g (the probes said %.3g)", d2, c.max_delta_e,
+                 c.delta_e[below == c.tried[0] ? 0 : 0]);
+        for (int q = 0; q < c.ntried; q++)
+            if (c.tried[q] == below)
+                snprintf(what, sizeof what, "%.3g > %.3g (the probes said %.3g)", d2, c.max_delta_e, c.delta_e[q]);
+        check_true(nm, d2 > c.max_delta_e, what);
+        free(lo);
+    }
+    free(ref), free(got);
+}
+
+int main(void)
+{
+    eng_scene_overrides o;
+    eng_scene_overrides_init(&o);
+    o.white = 1;
+    o.screen_mm = 40;
+    planned("young", &o, "young white, 40 mm screen");
+    eng_scene_overrides_init(&o);
+    o.white = 1;
+    o.screen_mm = 12;
+    planned("young", &o, "young white, 12 mm screen");
+
+    /* more fringes in view need more wavelengths */
+    {
+        int n[2];
+        double scr[2] = {12, 60};
+        for (int i = 0; i < 2; i++) {
+            eng_scene_overrides_init(&o);
+            o.white = 1, o.screen_mm = scr[i];
+            eng_scene s = scene("young", &o, RES, RES);
+            alf_spectrum_choice c;
+            eng_error e;
+            n[i] = eng_scene_plan_wavelengths(&s, 0, &c, &e) ? -1 : c.n;
+        }
+        char what[96];
+        snprintf(what, sizeof what, "12 mm: %d, 60 mm: %d", n[0], n[1]);
+        check_true("young white: a wider screen needs more wavelengths", n[0] > 0 && n[1] > n[0], what);
+    }
+
+    /* a fixed count and one wavelength are left alone */
+    {
+        eng_scene_overrides_init(&o);
+        o.white = 1, o.wavelengths = 9;
+        eng_scene s = scene("young", &o, RES, RES);
+        alf_spectrum_choice c;
+        eng_error e;
+        eng_result r = eng_scene_plan_wavelengths(&s, 0, &c, &e);
+        char what[300];
+        snprintf(what, sizeof what, "n %d, tried %d; %s", c.n, c.ntried, c.reason);
+        check_true("young --wavelengths 9 stays 9", !r && c.n == 9 && s.spectrum.n == 9 && c.ntried == 0, what);
+        eng_scene m = scene("aperture", NULL, RES, RES);
+        r = eng_scene_plan_wavelengths(&m, 0, &c, &e);
+        snprintf(what, sizeof what, "n %d, auto %d; %s", c.n, m.spectrum_auto, c.reason);
+        check_true("aperture, one wavelength, stays one", !r && c.n == 1 && m.spectrum.n == 1, what);
+    }
+    return check_summary("test_wavelengths");
+}
