@@ -790,8 +790,14 @@ static eng_result parse_wavelengths(const sf *f, const json_t *v, const char *pa
         TRY(check_keys(f, v, path, band, "a band of wavelengths"));
         /* "auto": the planner's colour test picks it (7 until it runs) */
         const json_t *c = json_object_get(v, "count");
-        if (c && json_is_string(c) && !strcmp(json_string_value(c), "auto")) *autocount = 1, n = 7;
-        else TRY(int_key(f, v, path, "count", 1, 2, ALF_MAX_WAVELENGTHS, &n));
+        if (c && json_is_string(c)) {
+            join(p, path, "count");
+            if (strcmp(json_string_value(c), "auto"))
+                return sf_fail(f, p, "\"%s\" must be \"auto\" or an integer", json_string_value(c));
+            *autocount = 1, n = 7;
+        } else {
+            TRY(int_key(f, v, path, "count", 1, 2, ALF_MAX_WAVELENGTHS, &n));
+        }
         TRY(num_key(f, v, path, "from_nm", NUM_REQ | NUM_POS, 1.0, &lo, NULL));
         TRY(num_key(f, v, path, "to_nm", NUM_REQ | NUM_POS, 1.0, &hi, NULL));
         join(p, path, "to_nm");

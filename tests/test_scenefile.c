@@ -453,6 +453,8 @@ static const bad bads[] = {
       "  \"x\": {\"type\": \"bin_grating\", \"width_mm\": 2, \"pitch_mm\": 0.1, \"duty\": 0},\n"
       "  \"y\": {\"type\": \"open\"}}}\n",
       3, "occluder.x.duty", "0 must be in (0, 1]" },
+    { "wavelength_count.json", "{\"base\": \"young\",\n \"wavelengths\": {\"count\": \"many\", \"from_nm\": 380, \"to_nm\": 780}}\n",
+      2, "wavelengths.count", "\"many\" must be \"auto\" or an integer" },
     { "wavelength_zero.json", "{\"base\": \"young\",\n \"wavelengths\": {\n   \"nm\": 0}}\n", 3, "wavelengths.nm",
       "must be > 0" },
     { "wavelength_band.json", "{\"base\": \"young\",\n \"wavelengths\": {\"count\": 7,\n  \"from_nm\": -380, \"to_nm\": 780}}\n",
@@ -549,6 +551,22 @@ static void test_bad(void)
     too_many("many_meshes.json", "meshes", item, ENG_SCENE_MAX_MESHES + 1, 2);
     snprintf(item, sizeof item, "{\"position_mm\": [0, 0, 0], \"power\": [1, 1, 1]}");
     too_many("many_lights.json", "lights", item, ENG_SCENE_MAX_LIGHTS + 1, 2);
+
+    /* "count": "auto" leaves the count to the planner: 7 until it runs. */
+    {
+        eng_scene a;
+        eng_error ae;
+        char ap[256];
+        eng_result ar = load_text("auto.json",
+                                  "{\"base\": \"young\", \"wavelengths\": {\"count\": \"auto\", \"from_nm\": 400, "
+                                  "\"to_nm\": 700}}\n",
+                                  &a, &ae, ap, sizeof ap);
+        char what[160];
+        snprintf(what, sizeof what, "status %d, auto %d, n %d, %.1f-%.1f nm", (int)ar, a.spectrum_auto, a.spectrum.n,
+                 a.spectrum.lambda[0] * 1e9, a.spectrum.lambda[a.spectrum.n - 1] * 1e9);
+        check_true("\"count\": \"auto\" is the planner's, over the band", ar == ENG_OK && a.spectrum_auto == 1 &&
+                   a.spectrum.n == 7 && fabs(a.spectrum.lambda[0] - 421.42857e-9) < 1e-13, what);
+    }
 
     /* What only eng_scene_check sees comes through with the file's name. */
     eng_scene s;
