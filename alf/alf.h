@@ -168,6 +168,14 @@ alf_result alf_occluder_frame(const alf_occluder *occ, double u[3], double v[3],
 /* Axis-aligned box in the occluder frame (X, Y, Z), Z > 0 downstream. */
 typedef struct alf_box { double lo[3], hi[3]; } alf_box;
 
+/* Pads a receivers box (occluder frame, lo[2] > 0) by an eighth of its
+ * extent plus 1% of its distance per axis, Z kept above half of lo, and
+ * snaps it outward to a grid of a power of two near an eighth of the extent
+ * (a quarter of lo for Z): receivers that move a little give the same box,
+ * so a plan made for the box before still serves (a renderer can keep it, and
+ * the result does not depend on whether it did). */
+void alf_box_settle(alf_box *b);
+
 typedef struct alf_gather_desc {
     alf_occluder occ;
     alf_source src;
@@ -181,8 +189,9 @@ typedef struct alf_gather_desc {
     double theta_max[2];    /* per axis, largest |theta2 - theta1| any receiver needs, if known
                                (0: from the box's corners, which overestimate tilted beams) */
     long receiver_count;    /* how many receivers will be asked, if known (0: unknown): a table
-                               larger than that is not built, direct gathers are cheaper (unknown:
-                               a separable gather builds a far-field table of at most 8192 nodes) */
+                               costing more than their direct gathers is not built (unknown: a
+                               separable gather spends on a far-field table at most 8192 receivers'
+                               gathers, 8192 nodes; a lens's closed-form nodes cost one evaluation) */
     int far_field;          /* Fraunhofer shortcut per axis (see alf_axis_plan.far_field):
                                0: the planner's choice, 1: forced (even past its bound; the
                                plan says so), -1: never */
@@ -201,10 +210,14 @@ typedef struct alf_axis_plan {
     /* Far field (Fraunhofer): with a plane wave at theta0, Ix = P((X - c)/Z - theta0) / (lambda Z),
      * P(theta) = Int T(x, theta) dx (the power spectrum of t) tabulated once over the receivers'
      * angles, O(1) a receiver. Chosen where far_field_error <= tol/4, for the separable and
-     * table methods (never brute), one level, plane waves, axes with a distributed part. */
+     * table methods (never brute), one level, plane waves, axes with a distributed part.
+     * Behind a lens (where it bounds lower) the lens's chirp cancels against propagation's:
+     * P is the bare aperture's a^2 sinc^2(a theta/lambda), 1/Z becomes 1/Z - 1/f, and at the
+     * focal plane Z = f it is exact (bound 0), the reason saying "the lens's aperture". */
     int far_field;          /* 1: this axis uses it */
-    double fresnel_number;  /* N_F = (D/2)^2 / (lambda Zmin), D the pattern's span about its centre c */
-    double far_field_error; /* bound on the shortcut's error at Zmin, relative to the peak over the
+    double fresnel_number;  /* N_F = (D/2)^2 / (lambda Zmin), D the pattern's span about its centre c;
+                               a lens's aperture form: (D/2)^2 max |1/Z - 1/f| / lambda over the box */
+    double far_field_error; /* bound on the shortcut's error at the worst Z, relative to the peak over the
                                receivers (plane waves; INFINITY where t is not known to the planner,
                                a sampled or borrowed transformer; 0 for a point source) */
 } alf_axis_plan;

@@ -26,9 +26,12 @@
  * Planning: the sampling planner sizes each gather from the receivers' box,
  * so the effect models no more than the scene needs. Two ways to give it:
  *  - alf_effect_plan(e, positions, count): the box of the given points that
- *    lie inside the occluder's beam (below). Call it with the G-buffer you are
- *    about to shade. Points that are non-finite or outside the beam do not
- *    widen the box.
+ *    lie inside the occluder's beam (below), padded and snapped outward by
+ *    alf_box_settle (alf.h). Call it with the G-buffer you are about to
+ *    shade, every frame if you like: receivers that move a little give the
+ *    same box, and a plan for the box it already has keeps its gathers
+ *    (info.kept), which is what a new plan would make. Points that are
+ *    non-finite or outside the beam do not widen the box.
  *  - a world-space box, in desc.receivers (with desc.has_receivers = 1, planned
  *    at create) or with alf_effect_plan_box(): its eight corners are taken to
  *    the occluder frame and the box clipped to the beam. Every corner must be
@@ -44,8 +47,8 @@
  * separable and brute gathers only lay out samples (microseconds); the
  * table method fills its tables then, nodes times samples per wavelength:
  * milliseconds for a flat screen, but a deep box (a wavy or tilted receiver
- * spanning a range of Z) can take seconds. Re-plan when receivers move
- * out of the planned box, not necessarily every frame.
+ * spanning a range of Z) can take seconds, paid again only when the
+ * settled box changes.
  *
  * The beam ("beam culling"): the geometric shadow of the occluder's openings
  * along the source's rays, widened on each side by desc.beam_lobes (0: 10)
@@ -145,6 +148,7 @@ typedef struct alf_effect_info {
     int dark;                /* planned, but no receiver in the beam: all 0 */
     size_t plan_points;      /* points given to the last alf_effect_plan (0 after a box plan) */
     size_t plan_lit;         /* of those, finite, behind the occluder and in the beam */
+    int kept;                /* the last plan's box equalled the one before: its gathers were kept */
     alf_box box;             /* the box the gathers were planned for, OCCLUDER frame */
     alf_plan plan;           /* the planner's choice at the first wavelength */
 } alf_effect_info;

@@ -1,5 +1,6 @@
 /* core.c - result codes and parameter checks shared by the library. */
 #include "internal.h"
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
@@ -58,4 +59,22 @@ int alf_method_parse(const char *s)
     if (!strcmp(s, "separable")) return ALF_METHOD_SEPARABLE;
     if (!strcmp(s, "table")) return ALF_METHOD_TABLE;
     return -1;
+}
+
+void alf_box_settle(alf_box *b)
+{
+    double *lo = b->lo, *hi = b->hi;
+    for (int c = 0; c < 3; c++) {
+        double m = 0.125 * (hi[c] - lo[c]) + 0.01 * fmax(fabs(lo[c]), fabs(hi[c]));
+        lo[c] = c == 2 ? fmax(lo[c] - m, 0.5 * lo[c]) : lo[c] - m;
+        hi[c] += m;
+    }
+    for (int c = 0; c < 3; c++) {
+        double e = hi[c] - lo[c], q = e / 8;
+        if (c == 2) q = fmin(q, 0.25 * lo[c]);
+        if (!(q > 0)) continue;
+        q = exp2(floor(log2(q)));
+        lo[c] = floor(lo[c] / q) * q;
+        hi[c] = ceil(hi[c] / q) * q;
+    }
 }

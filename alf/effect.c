@@ -20,6 +20,7 @@ struct alf_effect {
     /* The plan. */
     int planned, dark;
     size_t plan_points, plan_lit;
+    int kept;                    /* the last plan found its box unchanged and kept the gathers */
     alf_box box;
     alf_gather *g[ALF_MAX_WAVELENGTHS];
 };
@@ -209,6 +210,15 @@ fail:
 static alf_result install_plan(alf_effect *e, const alf_box *b, size_t points, size_t lit, alf_error *err)
 {
     alf_gather *g[ALF_MAX_WAVELENGTHS] = {0};
+    /* The same box plans the same gathers: keep them (bit for bit what a
+     * new plan would give, for free). */
+    if (b && e->planned && !e->dark && !memcmp(&e->box, b, sizeof *b)) {
+        e->kept = 1;
+        e->plan_points = points;
+        e->plan_lit = lit;
+        return ALF_OK;
+    }
+    e->kept = 0;
     if (b) {
         alf_gather_desc d = e->gd;
         d.receivers = *b;
@@ -247,6 +257,8 @@ alf_result alf_effect_plan(alf_effect *e, const double *pos, size_t count, alf_e
         for (int c = 0; c < 3; c++) b.lo[c] = fmin(b.lo[c], p[c]), b.hi[c] = fmax(b.hi[c], p[c]);
         lit++;
     }
+    /* padded and snapped: receivers that move a little keep the plan */
+    if (lit) alf_box_settle(&b);
     return install_plan(e, lit ? &b : NULL, count, lit, err);
 }
 
@@ -367,6 +379,7 @@ void alf_effect_query_info(const alf_effect *e, alf_effect_info *dest)
     dest->dark = e->dark;
     dest->plan_points = e->plan_points;
     dest->plan_lit = e->plan_lit;
+    dest->kept = e->kept;
     dest->box = e->box;
     if (e->g[0]) dest->plan = *alf_gather_plan(e->g[0]);
 }

@@ -240,21 +240,6 @@ static int lit_at(const optics *o, const double p[3], double loc[3])
     return in_beam(o, loc) && (!o->shadow || eng_shadow_visible(o->shadow, p, 2e-5));
 }
 
-/* Outward to a grid of a power of two near an eighth of the extent (and a
- * quarter of lo for Z, which stays positive): receivers that move a little
- * give the same box, hence the same plan, and a frame's cache keeps it. */
-static void snap_box(double lo[3], double hi[3])
-{
-    for (int c = 0; c < 3; c++) {
-        double e = hi[c] - lo[c], q = e / 8;
-        if (c == 2) q = fmin(q, 0.25 * lo[c]);
-        if (!(q > 0)) continue;
-        q = exp2(floor(log2(q)));
-        lo[c] = floor(lo[c] / q) * q;
-        hi[c] = ceil(hi[c] / q) * q;
-    }
-}
-
 /* The shadow map for camera sd over the scene's casters: kept while neither
  * changes (time counts only where a mesh is animated). */
 static eng_result cached_shadow(struct eng_frame_cache *c, const eng_scene *s, const eng_shadow_desc *sd,
@@ -347,13 +332,12 @@ static long surface_desc(const eng_scene *s, const eng_gbuffer *gb, optics *o, a
     if (count == 0) return 0; /* nothing visible is lit by the occluder */
     if (!o->planar) {
         /* Room for moving meshes: a plan that still holds when the surface
-         * moves a little lets accumulation keep its history. */
-        for (int c = 0; c < 3; c++) {
-            double m = 0.125 * (hi[c] - lo[c]) + 0.01 * fmax(fabs(lo[c]), fabs(hi[c]));
-            lo[c] = c == 2 ? fmax(lo[c] - m, 0.5 * lo[c]) : lo[c] - m;
-            hi[c] += m;
-        }
-        snap_box(lo, hi);
+         * moves a little lets accumulation keep its history, and a frame its
+         * gathers. */
+        alf_box sb;
+        memcpy(sb.lo, lo, sizeof lo), memcpy(sb.hi, hi, sizeof hi);
+        alf_box_settle(&sb);
+        memcpy(lo, sb.lo, sizeof lo), memcpy(hi, sb.hi, sizeof hi);
         for (int c = 0; c < 2; c++)
             if (th[c] > 0) th[c] = exp2(ceil(4 * log2(th[c])) / 4);
     }

@@ -207,6 +207,24 @@ static int young_in_beam(const double p[3], double lambda)
     return p[2] > 0 && fabs(p[0]) <= hx + p[2] * sp && fabs(p[1]) <= hy + p[2] * sp;
 }
 
+/* b holds [lo, hi] and exceeds it per side by no more than alf_box_settle's
+ * allowance: a pad of e/8 + 1% of the distance, then a snap to a grid of at
+ * most an eighth of the padded extent. */
+static void settled(const char *name, const double lo[3], const double hi[3], const alf_box *b)
+{
+    int inside = 1;
+    double worst = 0;
+    for (int c = 0; c < 3; c++) {
+        double e = hi[c] - lo[c], a = fmax(fabs(lo[c]), fabs(hi[c])), m = 0.125 * e + 0.01 * a;
+        double allow = m + (e + 2 * m) / 8 + 1e-15;
+        inside &= b->lo[c] <= lo[c] && b->hi[c] >= hi[c];
+        worst = fmax(worst, fmax(lo[c] - b->lo[c], b->hi[c] - hi[c]) / allow);
+    }
+    char what[128];
+    snprintf(what, sizeof what, "contains it %d; largest side's excess %.3f of the allowance", inside, worst);
+    check_true(name, inside && worst <= 1.0, what);
+}
+
 /* shade == alf_gather_irradiance at every point in the beam, 0 outside, for
  * a gather made independently from the same desc and the planned box. */
 static void versus_gather(alf_method m, int n)
@@ -228,10 +246,8 @@ static void versus_gather(alf_method m, int n)
     char name[96];
     snprintf(name, sizeof name, "%s: lit pixels = beam formula's (of %zu)", alf_method_name(m), np);
     check_near(name, (double)info.plan_lit, (double)lit, 0);
-    double boxerr = 0;
-    for (int c = 0; c < 3; c++) boxerr = fmax(boxerr, fmax(fabs(info.box.lo[c] - lo[c]), fabs(info.box.hi[c] - hi[c])));
-    snprintf(name, sizeof name, "%s: planned box = lit pixels' box (m)", alf_method_name(m));
-    check_le(name, boxerr, 1e-15);
+    snprintf(name, sizeof name, "%s: planned box = lit pixels' box, settled", alf_method_name(m));
+    settled(name, lo, hi, &info.box);
 
     alf_gather_desc gd = {0};
     gd.occ = d.occ, gd.src = d.src, gd.lambda = lam, gd.method = m, gd.receivers = info.box;
@@ -423,6 +439,42 @@ static void nonfinite(void)
     alf_effect_destroy(e);
 }
 
+/* Planning every frame: a screen that moves a little keeps the gathers,
+ * and shades bit for bit as a fresh effect planned for the moved screen;
+ * one that moves far is planned afresh. */
+static void keep_plan(void)
+{
+    alf_effect_desc d = young_desc(ALF_METHOD_TABLE, 1);
+    alf_effect *e = make(&d), *f = make(&d);
+    int n = 48;
+    size_t np = (size_t)n * n;
+    double *p = screen(n, 60 * MM, 1.0);
+    plan(e, p, np);
+    for (size_t k = 0; k < np; k++) p[3 * k + 2] += 0.2 * MM; /* 0.02% of the distance */
+    plan(e, p, np);
+    alf_effect_info info;
+    alf_effect_query_info(e, &info);
+    plan(f, p, np);
+    float *a = malloc(sizeof *a * np), *b = malloc(sizeof *b * np);
+    alf_effect_shade(e, p, NULL, np, a, NULL);
+    alf_effect_shade(f, p, NULL, np, b, NULL);
+    check_true("screen moved 0.2 mm: plan kept, same floats as a fresh plan",
+               info.kept == 1 && !memcmp(a, b, sizeof *a * np), info.kept ? "kept" : "replanned");
+    for (size_t k = 0; k < np; k++) p[3 * k + 2] += 100 * MM;
+    plan(e, p, np);
+    alf_effect_query_info(e, &info);
+    alf_effect_destroy(f);
+    f = make(&d);
+    plan(f, p, np);
+    alf_effect_shade(e, p, NULL, np, a, NULL);
+    alf_effect_shade(f, p, NULL, np, b, NULL);
+    check_true("screen moved 100 mm: planned afresh, same floats as a fresh plan",
+               info.kept == 0 && !memcmp(a, b, sizeof *a * np), info.kept ? "kept" : "replanned");
+    free(a), free(b), free(p);
+    alf_effect_destroy(e);
+    alf_effect_destroy(f);
+}
+
 /* The beam's edge: oblique plane wave and point source, one point either
  * side of the formula's edge. */
 static void beam_edges(void)
@@ -437,9 +489,9 @@ static void beam_edges(void)
     plan(e, &pts[0][0], 4);
     alf_effect_info info;
     alf_effect_query_info(e, &info);
-    check_true("oblique plane wave: points just inside both edges lit, outside not",
-               info.plan_lit == 2 && fabs(info.box.lo[0] - pts[2][0]) < 1e-15 && fabs(info.box.hi[0] - pts[0][0]) < 1e-15,
-               "2 of 4, box = the inner two");
+    double ilo[3] = {pts[2][0], 0, Z}, ihi[3] = {pts[0][0], 0, Z};
+    check_true("oblique plane wave: points just inside both edges lit, outside not", info.plan_lit == 2, "2 of 4");
+    settled("oblique plane wave: box = the inner two's, settled", ilo, ihi, &info.box);
     alf_effect_destroy(e);
 
     d = young_desc(ALF_METHOD_SEPARABLE, 1);
@@ -588,6 +640,7 @@ int main(void)
     white();
     nonfinite();
     beam_edges();
+    keep_plan();
     bad_input();
     printf("(%.1f s)\n", omp_get_wtime() - t0);
     return check_summary("test_embed");
