@@ -16,9 +16,10 @@
 /* A table larger than this (nodes per axis) is not built: the planner falls
  * back to the separable gather and says so. */
 #define TABLE_MAX_NODES (4L * 1024 * 1024)
-/* A far-field node costs one receiver's gather: a separable gather that
- * does not know how many receivers it serves (receiver_count 0) builds no
- * larger a far-field table than this, the receivers of a few frame rows. */
+/* A far-field node summed over the samples costs one receiver's gather (a
+ * lens's closed-form node one evaluation): a separable gather that does not
+ * know how many receivers it serves (receiver_count 0) spends no more on a
+ * far-field table than this many gathers, the receivers of a few frame rows. */
 #define FAR_NODES_UNCOUNTED 8192L
 #define MIN_SAMPLES_PER_INTERVAL 4
 #define MAX_LEVELS 8
@@ -608,8 +609,27 @@ static alf_result build_table(alf_gather *g, axis *a, alf_axis_plan *p, const al
  * 0.155 phi^2 + O(phi^3) (without the constant phase, (1/9 + 1/5) phi^2);
  * two narrow slits far apart have q nearly constant over t, var and dev
  * near 0, as they must: their far-field error is a common phase. Asymmetric
- * or complex t (the lens): 2 dev ~ 0.51 phi for a rect, first order.
- * tests/test_farfield.c measures it against the Fresnel integrals. */
+ * or complex t: 2 dev ~ 0.51 phi for a rect, first order.
+ *
+ * Behind a lens, t = rect(y/a) exp(-i pi y^2/(lambda f)), the lens's chirp
+ * and q partly cancel: U/A = Int rect(y/a) e^{-i kappa y} e^{i q_L} dy with
+ * q_L = pi y^2 (1/Z - 1/f)/lambda, the same kappa. Dropping q_L (not q)
+ * leaves I_F = P_a(theta)/(lambda Z) at the same theta = (X - c)/Z - theta0,
+ * with P_a(theta) = |Int rect(y/a) e^{-i 2 pi theta y/lambda} dy|^2
+ * = a^2 sinc^2(a theta/lambda) the bare aperture's power spectrum. In
+ * Wigner terms T_lens(x, th) = T_rect(y, th + y/f), so the gather's
+ * argument (X - x)/Z - theta0 + y/f = theta - y (1/Z - 1/f): at Z = f the
+ * gather is Int T_rect(y, theta) dy = P_a(theta) exactly (the focus of a
+ * tilted wave at X = c + f theta0), and P_a(theta) = Int T_lens(x, theta - y/f) dx
+ * is the marginal of the unsheared rect. The residual integrand rect e^{i q_L}
+ * is the real even case above with 1/Z replaced by 1/Z - 1/f (whose sign is
+ * immaterial: only q~^2 and |q~| enter), so the second-order bound holds with
+ * phi = pi (a/2)^2 max |1/Z - 1/f| / lambda over the receivers' [Zmin, Zmax]
+ * (1/Z - 1/f is monotone: an end), 0 at the focal plane. The planner takes
+ * whichever form bounds lower, this one or the plain one (the lens's chirp
+ * kept in t, first order in pi (a/2)^2/(lambda Zmin), for Z >> f); P_a is
+ * tabulated in closed form, one value a node instead of a sum over samples.
+ * tests/test_farfield.c measures both against the Fresnel integrals. */
 
 /* Moments of |t| about c in units of phi: var and dev of y^2 - <y^2>,
  * y = (x - c)/(D/2), and M0 = Int |t| dx. known = 0: t is not known here
@@ -739,8 +759,24 @@ static alf_result plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_g
         return ALF_OK;
     }
     double phi = M_PI * p->fresnel_number;
+    const alf_tx_desc *txd = k ? &d->occ.y : &d->occ.x;
     far_moments mo;
-    far_moments_of(a, k ? &d->occ.y : &d->occ.x, c, half, &mo);
+    far_moments_of(a, txd, c, half, &mo);
+    /* A lens: the bare aperture's form (above), real and even, at the worst
+     * 1/Z - 1/f, where it bounds lower than the lens's chirp kept in t. */
+    int lens = 0;
+    if (mo.known && txd->kind == ALF_TX_LENS) {
+        double fl = txd->focal, nl = half * half * fmax(fabs(1.0 / Zlo - 1.0 / fl), fabs(1.0 / Zhi - 1.0 / fl)) / l;
+        far_moments ml = mo;
+        ml.real_even = 1;
+        if (far_bound(&ml, M_PI * nl, 1.0) <= far_bound(&mo, phi, 1.0)) {
+            lens = 1;
+            mo = ml;
+            p->fresnel_number = nl;
+            phi = M_PI * nl;
+        }
+    }
+    const char *ltag = lens ? " (the lens's aperture at 1/Z - 1/f)" : "";
     /* M0^2 >= Pk: the bound can only grow once the table shows the peak */
     p->far_field_error = far_bound(&mo, phi, 1.0);
     if (no) {
@@ -750,8 +786,8 @@ static alf_result plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_g
     int force = d->far_field > 0;
     if (!force && !(p->far_field_error <= ftol)) {
         if (mo.known)
-            snprintf(why, whylen, "%s near/intermediate zone: N_F=%.3g, bound %.2g > tol/4 = %.2g", an,
-                     p->fresnel_number, p->far_field_error, ftol);
+            snprintf(why, whylen, "%s near/intermediate zone: N_F=%.3g%s, bound %.2g > tol/4 = %.2g", an,
+                     p->fresnel_number, ltag, p->far_field_error, ftol);
         else
             snprintf(why, whylen, "%s near/intermediate zone: N_F=%.3g, far-field bound unknown (t not known here)",
                      an, p->fresnel_number);
@@ -771,44 +807,55 @@ static alf_result plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_g
     }
     double ppp = nodes_per_period(ftol), dth = l / (2.0 * half) / ppp;
     double nodes = ceil((thi - tlo) / dth) + 5.0;
+    /* Work, in transformer evaluations: a node of P costs a sum over the
+     * axis's samples, as a receiver's gather does; the lens form's closed
+     * form one. */
+    double ncost = lens ? 1.0 : (double)a->n, rcost = (double)a->n;
     const char *cost = NULL;
     char costbuf[160];
     if (nodes > (double)TABLE_MAX_NODES) {
         snprintf(costbuf, sizeof costbuf, "its table would need %.0f nodes (> %ld)", nodes, TABLE_MAX_NODES);
         cost = costbuf;
-    } else if (!force && d->receiver_count > 0 && nodes > (double)d->receiver_count) {
-        snprintf(costbuf, sizeof costbuf, "its table of %.0f nodes exceeds the %ld receivers", nodes,
+    } else if (!force && d->receiver_count > 0 && nodes * ncost > (double)d->receiver_count * rcost) {
+        snprintf(costbuf, sizeof costbuf, "its table of %.0f nodes costs more than the %ld receivers", nodes,
                  d->receiver_count);
         cost = costbuf;
     } else if (!force && d->receiver_count <= 0 && g->method == ALF_METHOD_SEPARABLE &&
-               nodes > (double)FAR_NODES_UNCOUNTED) {
+               nodes * ncost > (double)FAR_NODES_UNCOUNTED * rcost) {
         snprintf(costbuf, sizeof costbuf,
-                 "its table of %.0f nodes exceeds the %ld a separable gather builds for an unknown receiver count",
-                 nodes, FAR_NODES_UNCOUNTED);
+                 "its table of %.0f nodes costs more than the %ld receivers' gathers a separable gather spends "
+                 "on an unknown receiver count", nodes, FAR_NODES_UNCOUNTED);
         cost = costbuf;
     } else if (!force && g->method == ALF_METHOD_TABLE) {
         table_dims td;
         table_size(g, a, d, k, tol, &td);
-        if ((double)td.tn * (double)td.tnz <= nodes) {
-            snprintf(costbuf, sizeof costbuf, "the exact X x 1/Z table (%ld x %ld) is no larger than its %.0f nodes",
+        if ((double)td.tn * (double)td.tnz * rcost <= nodes * ncost) {
+            snprintf(costbuf, sizeof costbuf, "the exact X x 1/Z table (%ld x %ld) costs no more than its %.0f nodes",
                      td.tn, td.tnz, nodes);
             cost = costbuf;
         }
     }
     if (cost) {
-        snprintf(why, whylen, "%s far field%s not used: N_F %.3g, bound %.2g, but %s", an, force ? " (forced)" : "",
-                 p->fresnel_number, p->far_field_error, cost);
+        snprintf(why, whylen, "%s far field%s not used: N_F %.3g%s, bound %.2g, but %s", an,
+                 force ? " (forced)" : "", p->fresnel_number, ltag, p->far_field_error, cost);
         return ALF_OK;
     }
     long fn = (long)nodes;
     double *tab = malloc(sizeof *tab * (size_t)fn);
     if (!tab) return ALF_ERR_ALLOC;
     double th0 = tlo - 2.0 * dth;
-    /* Z = infinity: theta no longer depends on x; each node independent. */
+    /* Z = infinity: theta no longer depends on x (the lens's form: P_a in
+     * closed form); each node independent. */
+    double aw = txd->width;
 #pragma omp parallel for schedule(static)
     for (long j = 0; j < fn; j++) {
         double th = th0 + (double)j * dth, s = 0.0;
-        for (int i = 0; i < a->n; i++) s += alf_transformer_eval(a->t, a->x[i], th) * a->w[i];
+        if (lens) {
+            s = aw * alf__sinc(aw * th / l);
+            s *= s;
+        } else {
+            for (int i = 0; i < a->n; i++) s += alf_transformer_eval(a->t, a->x[i], th) * a->w[i];
+        }
         tab[j] = s;
     }
     double pk = 0.0;
@@ -816,8 +863,8 @@ static alf_result plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_g
     p->far_field_error = far_bound(&mo, phi, pk > 0.0 ? mo.m0 * mo.m0 / pk : INFINITY);
     if (!force && !(p->far_field_error <= ftol)) {
         free(tab);
-        snprintf(why, whylen, "%s near/intermediate zone: N_F=%.3g, bound %.2g (of the receivers' peak) > tol/4 = %.2g",
-                 an, p->fresnel_number, p->far_field_error, ftol);
+        snprintf(why, whylen, "%s near/intermediate zone: N_F=%.3g%s, bound %.2g (of the receivers' peak) > tol/4 = %.2g",
+                 an, p->fresnel_number, ltag, p->far_field_error, ftol);
         return ALF_OK;
     }
     a->ftab = tab;
@@ -830,9 +877,9 @@ static alf_result plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_g
     p->table_nz = 1;
     int beyond = !(p->far_field_error <= flimit);
     if (beyond) g->plan.far_field_beyond = 1;
-    snprintf(why, whylen, "%s far field%s: N_F %.3g, bound %.2g %s %s %.2g: 1D table of %d nodes over theta [%.4g, %.4g] "
+    snprintf(why, whylen, "%s far field%s: N_F %.3g%s, bound %.2g %s %s %.2g: 1D table of %d nodes over theta [%.4g, %.4g] "
              "(%.0f per lambda/D)",
-             an, beyond ? " FORCED BEYOND ITS RANGE" : force ? " (forced)" : "", p->fresnel_number,
+             an, beyond ? " FORCED BEYOND ITS RANGE" : force ? " (forced)" : "", p->fresnel_number, ltag,
              p->far_field_error, beyond ? ">" : "<=", beyond ? "max(tol, 1e-3)" : force ? "max(tol, 1e-3)" : "tol/4",
              beyond || force ? flimit : ftol, a->fn, tlo, thi, ppp);
     return ALF_OK;
@@ -952,7 +999,7 @@ alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_err
                                   alf_paraxial_error_model(span, feat, d->lambda, ang, outside));
     g->plan.beyond_paraxial = g->plan.paraxial_error > ptol;
 
-    char why[2][160] = {"", ""}, far[2][240] = {"", ""};
+    char why[2][160] = {"", ""}, far[2][320] = {"", ""};
     for (int k = 0; k < 2; k++)
         if ((r = plan_far(g, &g->ax[k], k ? &g->plan.y : &g->plan.x, d, k, tol, far[k], sizeof far[k]))) {
             r = alf__fail(err, r, "gather: out of memory for the far-field table");

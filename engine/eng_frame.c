@@ -399,6 +399,7 @@ static eng_result edge_row(const eng_scene *s, double lam, struct eng_frame_cach
     d.tol = s->render.tol;
     d.receivers.lo[0] = -R, d.receivers.hi[0] = R;
     d.receivers.lo[2] = d.receivers.hi[2] = s->focal;
+    d.receiver_count = n; /* the line spread function's points */
     alf_gather *g;
     alf_error ae;
     if (cached_gather(cache, &d, &g, &ae)) return eng_fail(err, ENG_ERR_PARAM, "%s: %s", s->name, ae.msg);

@@ -20,6 +20,7 @@ typedef struct setup {
     int count;
     double lambda, th0, X0, X1, Z0, Z1;
     double modulation, focal;   /* SIN_GRATING, LENS */
+    double center;              /* the pattern's offset along x */
 } setup;
 
 static alf_gather_desc desc_of(const setup *s, alf_method m, double tol, int far)
@@ -35,6 +36,7 @@ static alf_gather_desc desc_of(const setup *s, alf_method m, double tol, int far
     d.occ.x.duty = s->duty;
     d.occ.x.modulation = s->modulation;
     d.occ.x.focal = s->focal;
+    d.occ.x.center = s->center;
     d.occ.y.kind = ALF_TX_OPEN;
     d.src.kind = ALF_SOURCE_PLANE;
     d.src.dir[0] = s->th0;
@@ -320,16 +322,21 @@ static void test_never(void)
 
 static void test_consistency(void)
 {
-    /* a sinusoidal grating (t >= 0, even: second order) and a weak lens
-     * (complex t: the first-order bound) beside the slit */
+    /* a sinusoidal grating (t >= 0, even: second order) and two lenses
+     * beside the slit: a weak one (Z < 2 f: the aperture's form at
+     * 1/Z - 1/f, second order) and a strong one seen from 13 f (its chirp
+     * kept in t: complex, the first-order bound in 1/Z) */
     setup sg = {.kind = ALF_TX_SIN_GRATING, .width = 0.5 * MM, .pitch = 0.05 * MM, .lambda = 600 * NM, .modulation = 0.8};
     setup ln = {.kind = ALF_TX_LENS, .width = 0.2 * MM, .lambda = 500 * NM, .focal = 10.0};
-    struct { const char *name; setup s; double nf, feature, lobes; } cases[] = {
-        {"slit", SLIT, 1e-3, SLIT.width, 6},
-        {"slit", SLIT, 1e-2, SLIT.width, 6},
-        {"slit", SLIT, 0.1, SLIT.width, 6},
-        {"sin grating m 0.8", sg, 0.03, sg.pitch, 1.5},
-        {"lens f 10 m", ln, 0.03, ln.width, 4},
+    setup ls = ln;
+    ls.focal = 0.05;
+    struct { const char *name; setup s; double nf, feature, lobes; int lens_form; } cases[] = {
+        {"slit", SLIT, 1e-3, SLIT.width, 6, -1},
+        {"slit", SLIT, 1e-2, SLIT.width, 6, -1},
+        {"slit", SLIT, 0.1, SLIT.width, 6, -1},
+        {"sin grating m 0.8", sg, 0.03, sg.pitch, 1.5, -1},
+        {"lens f 10 m", ln, 0.03, ln.width, 4, 1},
+        {"lens f 0.05 m", ls, 0.03, ls.width, 4, 0},
     };
     for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
         setup s = at_fresnel(cases[k].s, cases[k].nf, cases[k].feature, cases[k].lobes);
@@ -350,9 +357,211 @@ static void test_consistency(void)
                  cases[k].nf);
         check_report(alf_gather_plan(f)->x.far_field == 1 && worst / pk <= b + tol, lab, "%.3e <= %.3e + %.0e",
                      worst / pk, b, tol);
+        if (cases[k].lens_form >= 0) {
+            int lf = strstr(alf_gather_plan(f)->reason, "lens's aperture at 1/Z - 1/f") != NULL;
+            snprintf(lab, sizeof lab, "5 %s at Z = %.3g f: the %s form", cases[k].name, s.Z0 / s.focal,
+                     cases[k].lens_form ? "aperture's" : "chirp's");
+            check_report(lf == cases[k].lens_form, lab, "N_F %.3g, bound %.3g", alf_gather_plan(f)->x.fresnel_number, b);
+        }
         alf_gather_destroy(f);
         alf_gather_destroy(n);
     }
+}
+
+/* ------------------------------------------- 6. behind a lens, near focus */
+
+static double sinc(double u) { return u == 0 ? 1 : sin(3.14159265358979323846 * u) / (3.14159265358979323846 * u); }
+
+/* Fresnel-integral irradiance behind a thin lens, independent of the ALF
+ * path: the lens's chirp and propagation's leave U ~ Int_{-a/2}^{a/2}
+ * exp(i pi kap y^2/lambda - i 2 pi th y/lambda) dy, kap = 1/Z - 1/f,
+ * th = (X - c)/Z - theta0, y = x - c; completing the square (|kap|: the
+ * sign conjugates U and mirrors y), I = |dC + i dS|^2 / (2 |kap| Z) at
+ * w = sqrt(2 |kap|/lambda) (y - th/|kap|); at kap = 0 Fraunhofer,
+ * a^2 sinc^2(a th/lambda)/(lambda Z). */
+static double ref_lens(const setup *s, double Z, double X)
+{
+    double a = s->width, l = s->lambda, kap = fabs(1 / Z - 1 / s->focal), th = (X - s->center) / Z - s->th0;
+    if (kap == 0) return pow(a * sinc(a * th / l), 2) / (l * Z);
+    double sc = sqrt(2 * kap / l), yc = th / kap, c0, s0, c1, s1;
+    alf_fresnel(sc * (-0.5 * a - yc), &c0, &s0);
+    alf_fresnel(sc * (0.5 * a - yc), &c1, &s1);
+    return ((c1 - c0) * (c1 - c0) + (s1 - s0) * (s1 - s0)) / (2 * kap * Z);
+}
+
+/* Largest |g - r| / peak over NX receivers on the plane Z, r the lens
+ * reference (ref 0: sinc^2 always, 1: ref_lens) or the gather h; the peak
+ * is g's own (the far-field bound is relative to the pattern's). */
+static double lens_err(const alf_gather *g, const alf_gather *h, const setup *s, double Z, int fraunhofer)
+{
+    double worst = 0, pk = 0;
+    for (int i = 0; i < NX; i++) {
+        double X = s->X0 + (s->X1 - s->X0) * i / (NX - 1), a = alf_gather_axis(g, 0, X, Z);
+        double th = (X - s->center) / Z - s->th0, F = pow(s->width * sinc(s->width * th / s->lambda), 2) / (s->lambda * Z);
+        double r = h ? alf_gather_axis(h, 0, X, Z) : fraunhofer ? F : ref_lens(s, Z, X);
+        worst = fmax(worst, fabs(a - r));
+        pk = fmax(pk, a);
+    }
+    return worst / pk;
+}
+
+/* The engine's lens scene (engine/eng_frame.c edge_row): f 18 mm at F/5.6,
+ * receivers on Z = f over X in [-R, R], R = 80 lambda f/a (its sensor is
+ * narrower), n = 2R/h + 1 of them at h = lambda f/(8 a). */
+static setup lens_scene(double lambda, double center, double th0, long *count)
+{
+    setup s = {.kind = ALF_TX_LENS, .focal = 18 * MM, .width = 18 * MM / 5.6, .lambda = lambda, .center = center,
+               .th0 = th0};
+    double z0 = lambda * s.focal / s.width, R = 80 * z0, c = center + th0 * s.focal;
+    s.X0 = c - R, s.X1 = c + R, s.Z0 = s.Z1 = s.focal;
+    *count = (long)ceil(2 * R / (z0 / 8)) + 1;
+    return s;
+}
+
+/* |1/Z - 1/f| at which the aperture's real even bound of section 2 is b:
+ * phi = pi (a/2)^2 kap / lambda, b ~ 0.1547 phi^2 (var 4/45, dev 4/(9 sqrt 3)). */
+static double kap_for(const setup *s, double b)
+{
+    double phi = sqrt(b / 0.1547);
+    return phi * s->lambda / (3.14159265358979323846 * 0.25 * s->width * s->width);
+}
+
+static void test_lens_focus(void)
+{
+    double tol = 1e-4;
+    long n;
+    /* the reference's own two forms meet: Fresnel at |kap| = 1e-6 /m vs sinc^2 */
+    setup s = lens_scene(550 * NM, 0, 0, &n);
+    double worst = 0, pk = s.width * s.width / (s.lambda * s.focal);
+    for (int i = 0; i < NX; i++) {
+        double X = s.X0 + (s.X1 - s.X0) * i / (NX - 1), Z = 1 / (1 / s.focal + 1e-6);
+        worst = fmax(worst, fabs(ref_lens(&s, Z, X) - ref_lens(&s, s.focal, X) * s.focal / Z));
+    }
+    check_le("6 reference: Fresnel form at 1/Z - 1/f = 1e-6/m vs sinc^2 / peak", worst / pk, 1e-6);
+
+    /* (a) at the focal plane: the bound is 0, auto takes it for both methods */
+    struct { const char *name; double lambda, center, th0; alf_method m; int counted; } cases[] = {
+        {"separable 550 nm", 550 * NM, 0, 0, ALF_METHOD_SEPARABLE, 1},
+        {"table 550 nm", 550 * NM, 0, 0, ALF_METHOD_TABLE, 1},
+        {"separable 409 nm, count unknown", 409 * NM, 0, 0, ALF_METHOD_SEPARABLE, 0},
+        {"separable, lens at 0.25 mm, tilt 2 mrad", 550 * NM, 0.25 * MM, 2e-3, ALF_METHOD_SEPARABLE, 1},
+        {"table, lens at -0.1 mm, tilt -1 mrad", 751 * NM, -0.1 * MM, -1e-3, ALF_METHOD_TABLE, 1},
+    };
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        s = lens_scene(cases[k].lambda, cases[k].center, cases[k].th0, &n);
+        alf_gather_desc d = desc_of(&s, cases[k].m, tol, 0);
+        d.receiver_count = cases[k].counted ? n : 0;
+        alf_gather *g = make(&d);
+        d.method = ALF_METHOD_SEPARABLE;
+        d.far_field = -1;
+        alf_gather *ref = make(&d);
+        const alf_plan *p = alf_gather_plan(g);
+        char lab[128], msg[512];
+        if (k == 0) printf("     at focus: %s\n", p->reason);
+        snprintf(msg, sizeof msg, "far_field %d, N_F %.3g, bound %.3g, %d nodes, receiver_count %ld (%d samples)",
+                 p->x.far_field, p->x.fresnel_number, p->x.far_field_error, p->x.table_n, d.receiver_count,
+                 p->x.samples);
+        snprintf(lab, sizeof lab, "6a %s: auto takes it at Z = f", cases[k].name);
+        check_true(lab, p->x.far_field == 1 && p->x.far_field_error == 0 && p->x.fresnel_number == 0 &&
+                            strstr(p->reason, "x far field: N_F 0 (the lens's aperture at 1/Z - 1/f)"),
+                   msg);
+        snprintf(lab, sizeof lab, "6a %s: vs separable (never) / peak", cases[k].name);
+        check_le(lab, lens_err(g, ref, &s, s.focal, 0), tol);
+        snprintf(lab, sizeof lab, "6a %s: vs Fraunhofer sinc^2 / peak", cases[k].name);
+        check_le(lab, lens_err(g, NULL, &s, s.focal, 1), 0.25 * tol);
+        alf_gather_destroy(g);
+        alf_gather_destroy(ref);
+    }
+    /* a table node is one closed-form value, a receiver a sum over the
+     * samples: declined only where the nodes outnumber n x samples */
+    s = lens_scene(550 * NM, 0, 0, &n);
+    alf_gather_desc d = desc_of(&s, ALF_METHOD_SEPARABLE, tol, 0);
+    d.receiver_count = 1;
+    alf_gather *g = make(&d);
+    check_true("6a one receiver: the table costs more, declined",
+               alf_gather_plan(g)->x.far_field == 0 && strstr(alf_gather_plan(g)->reason, "costs more than the 1 receivers"),
+               alf_gather_plan(g)->reason);
+    alf_gather_destroy(g);
+
+    /* (b) slightly off focus, bound ~ tol/10: before, beyond, and a Z range
+     * across the focus whose ends are that far off */
+    s = lens_scene(550 * NM, 0, 0, &n);
+    double kap = kap_for(&s, 0.1 * tol), f = s.focal;
+    struct { const char *name; double z0, z1; } off[] = {
+        {"before focus", 1 / (1 / f + kap), 0},
+        {"beyond focus", 1 / (1 / f - kap), 0},
+        {"Z across the focus", 1 / (1 / f + kap), 1 / (1 / f - kap)},
+    };
+    for (size_t k = 0; k < sizeof off / sizeof off[0]; k++) {
+        setup o = s;
+        o.Z0 = off[k].z0, o.Z1 = off[k].z1;
+        alf_gather_desc od = desc_of(&o, ALF_METHOD_SEPARABLE, tol, 0);
+        od.receiver_count = n;
+        g = make(&od);
+        const alf_plan *p = alf_gather_plan(g);
+        double b = p->x.far_field_error, e = 0, eF = 0;
+        int planes = o.Z1 > o.Z0 ? 5 : 1;
+        for (int i = 0; i < planes; i++) {
+            double Z = planes > 1 ? o.Z0 + (o.Z1 - o.Z0) * i / (planes - 1) : o.Z0;
+            e = fmax(e, lens_err(g, NULL, &o, Z, 0));
+            /* the approximation alone: Fraunhofer's sinc^2 vs Fresnel */
+            double w = 0, pk2 = 0;
+            for (int j = 0; j < NX; j++) {
+                double X = o.X0 + (o.X1 - o.X0) * j / (NX - 1), th = X / Z;
+                double F = pow(o.width * sinc(o.width * th / o.lambda), 2) / (o.lambda * Z);
+                w = fmax(w, fabs(F - ref_lens(&o, Z, X)));
+                pk2 = fmax(pk2, F);
+            }
+            eF = fmax(eF, w / pk2);
+        }
+        char lab[128], msg[200];
+        snprintf(msg, sizeof msg, "far_field %d, Z - f = %.3g um .. %.3g um, N_F %.3g, bound %.3g", p->x.far_field,
+                 (o.Z0 - f) / 1e-6, (fmax(o.Z0, o.Z1) - f) / 1e-6, p->x.fresnel_number, b);
+        snprintf(lab, sizeof lab, "6b %s, bound ~ tol/10: auto takes it", off[k].name);
+        check_true(lab, p->x.far_field == 1 && b > 0.05 * tol && b <= 0.25 * tol, msg);
+        snprintf(lab, sizeof lab, "6b %s: gather vs Fresnel <= bound (ratio %.2f)", off[k].name, e / b);
+        check_report(e <= b, lab, "%.3e <= %.3e", e, b);
+        snprintf(lab, sizeof lab, "6b %s: sinc^2 alone vs Fresnel <= bound (ratio %.2f)", off[k].name, eF / b);
+        check_report(eF <= b && eF >= 0.05 * b, lab, "%.3e <= %.3e", eF, b);
+        alf_gather_destroy(g);
+    }
+
+    /* (c) well off focus, bound >> tol: auto declines, forced is flagged */
+    setup o = s;
+    o.Z0 = o.Z1 = 1 / (1 / f + kap_for(&s, 0.05));
+    tol = 1e-3;
+    alf_gather_desc od = desc_of(&o, ALF_METHOD_SEPARABLE, tol, 1);
+    od.receiver_count = n;
+    g = make(&od);
+    const alf_plan *p = alf_gather_plan(g);
+    double e = lens_err(g, NULL, &o, o.Z0, 0);
+    printf("     forced off focus: %s\n", p->reason);
+    char lab[128];
+    snprintf(lab, sizeof lab, "6c forced, Z - f = %.3g um: error vs Fresnel", (o.Z0 - f) / 1e-6);
+    check_report(e > 10 * tol && e <= p->x.far_field_error, lab, "%.3e > 10 tol = %.0e, <= bound %.3e", e, 10 * tol,
+                 p->x.far_field_error);
+    check_true("6c forced: far_field_beyond, and the plan says so",
+               p->x.far_field == 1 && p->far_field_beyond && strstr(p->reason, "BEYOND") &&
+                   strstr(p->reason, "lens's aperture"),
+               "");
+    alf_gather_destroy(g);
+    od.far_field = 0;
+    g = make(&od);
+    p = alf_gather_plan(g);
+    char msg[200];
+    snprintf(msg, sizeof msg, "far_field %d, beyond %d, N_F %.3g, bound %.3g", p->x.far_field, p->far_field_beyond,
+             p->x.fresnel_number, p->x.far_field_error);
+    check_true("6c auto declines", p->x.far_field == 0 && !p->far_field_beyond &&
+                                       strstr(p->reason, "near/intermediate zone") && strstr(p->reason, "lens's aperture"),
+               msg);
+    double pk3 = 0, w3 = 0;
+    for (int i = 0; i < NX; i++) {
+        double X = o.X0 + (o.X1 - o.X0) * i / (NX - 1), r = ref_lens(&o, o.Z0, X);
+        w3 = fmax(w3, fabs(alf_gather_axis(g, 0, X, o.Z0) - r));
+        pk3 = fmax(pk3, r);
+    }
+    check_le("6c auto: separable vs Fresnel / peak", w3 / pk3, tol);
+    alf_gather_destroy(g);
 }
 
 int main(void)
@@ -363,5 +572,6 @@ int main(void)
     test_beyond();
     test_never();
     test_consistency();
+    test_lens_focus();
     return check_summary("test_farfield");
 }
