@@ -610,11 +610,67 @@ static double filtered(const alf_gather *g, const optics *o, double lambda, cons
 
 /* lit: NULL to gather here; else the pixels whose f->irr the caller filled,
  * 2 where that is the full gather (filtered like the one-shot frame). */
+/* A planar screen seen head-on: Ix depends on the column and Iy on the row,
+ * so each is gathered once per line, at the (X, Z) or (Y, Z) of the line's
+ * first lit pixel. A pixel uses them where its own coordinates agree to
+ * 1e-12 of its distance: the G-buffer's interpolation jitters the last bits
+ * of positions along a line, and the pattern does not vary on that scale.
+ * Not used with progressive levels, whose one-shot frame must equal the
+ * viewer's per-pixel accumulation bit for bit. */
+typedef struct line_cache {
+    int n, stride;              /* lines; doubles per line: key coordinate, Z, then one value per wavelength */
+    double *v;
+    unsigned char *ok;
+} line_cache;
+
+static void line_cache_free(line_cache *c)
+{
+    free(c->v), free(c->ok);
+    memset(c, 0, sizeof *c);
+}
+
+static int line_cache_make(const eng_gbuffer *gb, const optics *o, int axis, line_cache *c)
+{
+    int n = axis ? gb->h : gb->w, m = axis ? gb->w : gb->h, nl = o->nl;
+    c->n = n, c->stride = 2 + nl;
+    c->v = malloc(sizeof *c->v * (size_t)n * c->stride);
+    c->ok = calloc((size_t)n, 1);
+    if (!c->v || !c->ok) {
+        line_cache_free(c);
+        return 0;
+    }
+#pragma omp parallel for schedule(dynamic, 4)
+    for (int a = 0; a < n; a++) {
+        double *v = c->v + (size_t)a * c->stride, loc[3];
+        for (int b = 0; b < m; b++) {
+            size_t k = axis ? (size_t)a * gb->w + b : (size_t)b * gb->w + a;
+            if (gb->id[k] < 0 || !lit_at(o, gb->pos + 3 * k, loc)) continue;
+            v[0] = loc[axis], v[1] = loc[2];
+            for (int l = 0; l < nl; l++) v[2 + l] = alf_gather_axis(o->g[l], axis, loc[axis], loc[2]);
+            c->ok[a] = 1;
+            break;
+        }
+    }
+    return 1;
+}
+
+static const double *line_values(const line_cache *c, int a, int axis, const double loc[3])
+{
+    if (!c->v || !c->ok[a]) return NULL;
+    const double *v = c->v + (size_t)a * c->stride;
+    double eps = 1e-12 * (fabs(loc[axis]) + fabs(loc[2]));
+    return fabs(v[0] - loc[axis]) <= eps && fabs(v[1] - loc[2]) <= eps ? v + 2 : NULL;
+}
+
 static void shade_surface(const eng_scene *s, const eng_gbuffer *gb, const optics *o, const unsigned char *lit,
                           eng_frame *f)
 {
     eng_tile_grid grid = gb->grid;
     int nl = f->nl;
+    line_cache cols = {0}, rows = {0};
+    if (!lit && o->planar && o->nl > 0 && s->render.method != ALF_METHOD_BRUTE && s->render.levels <= 1 &&
+        (!line_cache_make(gb, o, 0, &cols) || !line_cache_make(gb, o, 1, &rows)))
+        line_cache_free(&cols), line_cache_free(&rows); /* out of memory: gather per pixel */
     long nlit = 0, nfilt = 0;
     int np0 = 0, np1 = 0;
     double fringe = INFINITY;
@@ -644,12 +700,13 @@ static void shade_surface(const eng_scene *s, const eng_gbuffer *gb, const optic
                     to_local(o, p, loc);
                     if (lit ? lit[k] : lit_at(o, p, loc)) {
                         double irr[ALF_MAX_WAVELENGTHS], rgb[3];
+                        const double *cx = line_values(&cols, i, 0, loc), *cy = line_values(&rows, j, 1, loc);
                         for (int l = 0; l < nl; l++) {
                             if (lit) {
                                 irr[l] = f->irr[k * nl + l];
                                 continue;
                             }
-                            irr[l] = alf_gather_irradiance_local(o->g[l], loc[0], loc[1], loc[2]);
+                            irr[l] = cx && cy ? cx[l] * cy[l] : alf_gather_irradiance_local(o->g[l], loc[0], loc[1], loc[2]);
                             f->irr[k * nl + l] = (float)irr[l];
                         }
                         /* The raw frame keeps point samples; the picture
@@ -688,6 +745,7 @@ static void shade_surface(const eng_scene *s, const eng_gbuffer *gb, const optic
                 for (int q = 0; q < 3; q++) out[q] = (float)(gb->albedo[3 * k + q] / M_PI * e[q]);
             }
     }
+    line_cache_free(&cols), line_cache_free(&rows);
     f->lit = nlit, f->filtered = nfilt;
     f->filter_points[0] = np0, f->filter_points[1] = np1;
     f->fringe_pixels = nfilt ? fringe : 0;
