@@ -191,7 +191,8 @@ typedef struct alf_gather_desc {
     long receiver_count;    /* how many receivers will be asked, if known (0: unknown): a table
                                costing more than their direct gathers is not built (unknown: a
                                separable gather spends on a far-field table at most 8192 receivers'
-                               gathers, 8192 nodes; a lens's closed-form nodes cost one evaluation) */
+                               gathers, 8192 nodes; closed-form nodes - lens, slits, gratings -
+                               cost one evaluation) */
     int far_field;          /* Fraunhofer shortcut per axis (see alf_axis_plan.far_field):
                                0: the planner's choice, 1: forced (even past its bound; the
                                plan says so), -1: never */
@@ -211,6 +212,8 @@ typedef struct alf_axis_plan {
      * P(theta) = Int T(x, theta) dx (the power spectrum of t) tabulated once over the receivers'
      * angles, O(1) a receiver. Chosen where far_field_error <= tol/4, for the separable and
      * table methods (never brute), one level, plane waves, axes with a distributed part.
+     * Slits and gratings fill P in closed form (their power spectrum, exact; the reason says
+     * "closed form"), other transformers by the midpoint sum over the axis's samples.
      * Behind a lens (where it bounds lower) the lens's chirp cancels against propagation's:
      * P is the bare aperture's a^2 sinc^2(a theta/lambda), 1/Z becomes 1/Z - 1/f, and at the
      * focal plane Z = f it is exact (bound 0), the reason saying "the lens's aperture". */

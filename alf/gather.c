@@ -17,9 +17,10 @@
  * back to the separable gather and says so. */
 #define TABLE_MAX_NODES (4L * 1024 * 1024)
 /* A far-field node summed over the samples costs one receiver's gather (a
- * lens's closed-form node one evaluation): a separable gather that does not
- * know how many receivers it serves (receiver_count 0) spends no more on a
- * far-field table than this many gathers, the receivers of a few frame rows. */
+ * closed-form node, lens, slits or grating, one evaluation): a separable
+ * gather that does not know how many receivers it serves (receiver_count 0)
+ * spends no more on a far-field table than this many gathers, the receivers
+ * of a few frame rows. */
 #define FAR_NODES_UNCOUNTED 8192L
 #define MIN_SAMPLES_PER_INTERVAL 4
 #define MAX_LEVELS 8
@@ -173,6 +174,28 @@ static double axis_far(const axis *a, double lambda, double X, double Z)
     const double *p = a->ftab + (i - 1);
     double s = w[0] * p[0] + w[1] * p[1] + w[2] * p[2] + w[3] * p[3];
     return (s + points_sum(a, lambda, X, uz)) * uz / lambda;
+}
+
+const double *alf__gather_far_table(const alf_gather *g, int axis_index, int *n, double *theta0, double *dtheta)
+{
+    const axis *a = &g->ax[axis_index ? 1 : 0];
+    *n = a->ftab ? a->fn : 0;
+    *theta0 = a->fth0;
+    *dtheta = a->fdth;
+    return a->ftab;
+}
+
+/* P(theta) = Int T(x, theta) dx by the axis's midpoint samples. */
+static double far_sum(const axis *a, double theta)
+{
+    double s = 0.0;
+    for (int i = 0; i < a->n; i++) s += alf_transformer_eval(a->t, a->x[i], theta) * a->w[i];
+    return s;
+}
+
+double alf__gather_far_sum(const alf_gather *g, int axis_index, double theta)
+{
+    return far_sum(&g->ax[axis_index ? 1 : 0], theta);
 }
 
 double alf_gather_axis(const alf_gather *g, int axis_index, double X, double Z)
@@ -629,7 +652,18 @@ static alf_result build_table(alf_gather *g, axis *a, alf_axis_plan *p, const al
  * whichever form bounds lower, this one or the plain one (the lens's chirp
  * kept in t, first order in pi (a/2)^2/(lambda Zmin), for Z >> f); P_a is
  * tabulated in closed form, one value a node instead of a sum over samples.
- * tests/test_farfield.c measures both against the Fresnel integrals. */
+ *
+ * Slits and gratings have one too: P(theta) = Int T(x, theta) dx is the power
+ * spectrum |t^(theta/lambda)|^2, t^(f) = Int t(x) exp(-i 2 pi f x) dx, with
+ * no other factor (Eq. 3 integrated over x is the autocorrelation's Fourier
+ * transform), so n slits of width a at pitch s give a^2 sinc^2(a theta/lambda)
+ * (sin(n pi v)/sin(pi v))^2, v = s theta/lambda, and the sinusoidal grating
+ * its three shifted sincs squared (alf__transformer_marginal): O(1) a node,
+ * where the sum over samples is O(samples x slits), and exact, where the sum
+ * carries the midpoint rule's error (sized to tol/2 at the probe receivers;
+ * at the nodes, Z = infinity, measured up to 1.3 tol/2).
+ * tests/test_farfield.c measures both against the Fresnel integrals, the
+ * closed forms against the sums at every node. */
 
 /* Moments of |t| about c in units of phi: var and dev of y^2 - <y^2>,
  * y = (x - c)/(D/2), and M0 = Int |t| dx. known = 0: t is not known here
@@ -777,6 +811,8 @@ static alf_result plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_g
         }
     }
     const char *ltag = lens ? " (the lens's aperture at 1/Z - 1/f)" : "";
+    /* P in closed form: the lens's aperture form, or t's own power spectrum */
+    int marg = !lens && alf__transformer_has_marginal(a->t);
     /* M0^2 >= Pk: the bound can only grow once the table shows the peak */
     p->far_field_error = far_bound(&mo, phi, 1.0);
     if (no) {
@@ -808,9 +844,8 @@ static alf_result plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_g
     double ppp = nodes_per_period(ftol), dth = l / (2.0 * half) / ppp;
     double nodes = ceil((thi - tlo) / dth) + 5.0;
     /* Work, in transformer evaluations: a node of P costs a sum over the
-     * axis's samples, as a receiver's gather does; the lens form's closed
-     * form one. */
-    double ncost = lens ? 1.0 : (double)a->n, rcost = (double)a->n;
+     * axis's samples, as a receiver's gather does; a closed form one. */
+    double ncost = lens || marg ? 1.0 : (double)a->n, rcost = (double)a->n;
     const char *cost = NULL;
     char costbuf[160];
     if (nodes > (double)TABLE_MAX_NODES) {
@@ -845,7 +880,8 @@ static alf_result plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_g
     if (!tab) return ALF_ERR_ALLOC;
     double th0 = tlo - 2.0 * dth;
     /* Z = infinity: theta no longer depends on x (the lens's form: P_a in
-     * closed form); each node independent. */
+     * closed form; slits and gratings: their power spectrum); each node
+     * independent. */
     double aw = txd->width;
 #pragma omp parallel for schedule(static)
     for (long j = 0; j < fn; j++) {
@@ -853,8 +889,10 @@ static alf_result plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_g
         if (lens) {
             s = aw * alf__sinc(aw * th / l);
             s *= s;
+        } else if (marg) {
+            s = alf__transformer_marginal(a->t, th);
         } else {
-            for (int i = 0; i < a->n; i++) s += alf_transformer_eval(a->t, a->x[i], th) * a->w[i];
+            s = far_sum(a, th);
         }
         tab[j] = s;
     }
@@ -878,10 +916,11 @@ static alf_result plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_g
     int beyond = !(p->far_field_error <= flimit);
     if (beyond) g->plan.far_field_beyond = 1;
     snprintf(why, whylen, "%s far field%s: N_F %.3g%s, bound %.2g %s %s %.2g: 1D table of %d nodes over theta [%.4g, %.4g] "
-             "(%.0f per lambda/D)",
+             "(%.0f per lambda/D, %s)",
              an, beyond ? " FORCED BEYOND ITS RANGE" : force ? " (forced)" : "", p->fresnel_number, ltag,
              p->far_field_error, beyond ? ">" : "<=", beyond ? "max(tol, 1e-3)" : force ? "max(tol, 1e-3)" : "tol/4",
-             beyond || force ? flimit : ftol, a->fn, tlo, thi, ppp);
+             beyond || force ? flimit : ftol, a->fn, tlo, thi, ppp,
+             lens || marg ? "closed form" : "summed over the samples");
     return ALF_OK;
 }
 

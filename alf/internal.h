@@ -31,6 +31,25 @@ static inline double alf__t_rect(double x, double theta, double a, double lambda
     return 2.0 * l * alf__sinc(2.0 * l * theta / lambda);
 }
 
+/* The transformer's marginal over x, P(theta) = Int T(x, theta) dx =
+ * |t^(theta/lambda)|^2 with t^(f) = Int t(x) exp(-i 2 pi f x) dx (the power
+ * spectrum of t; the centre's phase drops out), in closed form:
+ *   slits and binary gratings (n slits of width a at pitch s):
+ *     a^2 sinc^2(a theta/lambda) (sin(n pi v)/sin(pi v))^2, v = s theta/lambda;
+ *   sinusoidal grating (tile W, pitch p, modulation m):
+ *     W^2 [sinc(W theta/lambda)/2 + (m/4) sum_{+-} sinc(W (theta/lambda -+ 1/p))]^2.
+ * has_marginal: 1 where this exists (the kinds above), else 0 and marginal
+ * returns NAN. One call costs O(1), not O(slits) as an eval does. */
+int alf__transformer_has_marginal(const alf_transformer *t);
+double alf__transformer_marginal(const alf_transformer *t, double theta);
+
+/* For tests: an axis's far-field table (NULL, *n = 0 if it has none), P at
+ * theta0 + j dtheta for j < n; and P(theta) as the midpoint sum over the
+ * gather's own samples, sum_i T(x_i, theta) w_i (how a node without a closed
+ * form is filled). */
+const double *alf__gather_far_table(const alf_gather *g, int axis_index, int *n, double *theta0, double *dtheta);
+double alf__gather_far_sum(const alf_gather *g, int axis_index, double theta);
+
 /* Catmull-Rom weights for fraction f in [0, 1) over nodes -1, 0, 1, 2. */
 static inline void alf__cr_weights(double f, double w[4])
 {

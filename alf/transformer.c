@@ -179,6 +179,39 @@ double alf_transformer_eval(const alf_transformer *t, double x, double theta)
     return 0.0;
 }
 
+/* |sum_{k < n} exp(-i 2 pi k v)|^2 = (sin(n pi v)/sin(pi v))^2: periodic in v
+ * with period 1, so reduced to r = v - round(v) in [-1/2, 1/2], where it is
+ * n sinc(n r)/sinc(r) with sinc(r) >= 2/pi: no pole at the principal maxima. */
+static double array_factor2(int n, double v)
+{
+    if (n <= 1) return 1.0;
+    double r = v - round(v), q = n * alf__sinc(n * r) / alf__sinc(r);
+    return q * q;
+}
+
+int alf__transformer_has_marginal(const alf_transformer *t)
+{
+    return t->kind == ALF_TX_SLITS || t->kind == ALF_TX_BIN_GRATING || t->kind == ALF_TX_SIN_GRATING;
+}
+
+double alf__transformer_marginal(const alf_transformer *t, double theta)
+{
+    double f = theta / t->lambda;
+    switch (t->kind) {
+    case ALF_TX_SLITS:
+    case ALF_TX_BIN_GRATING: {
+        double e = t->a * alf__sinc(t->a * f);
+        return e * e * array_factor2(t->nslit, t->s * f);
+    }
+    case ALF_TX_SIN_GRATING: {
+        double q = 1.0 / t->p;
+        double u = 0.5 * alf__sinc(t->a * f) + 0.25 * t->m * (alf__sinc(t->a * (f - q)) + alf__sinc(t->a * (f + q)));
+        return t->a * t->a * u * u;
+    }
+    default: return NAN;
+    }
+}
+
 /* Local frequency of T(x, theta(x)) along x. A rect term's phase is
  * 2 pi L theta / lambda with L = a - 2|x|: its x-derivative is bounded by
  * (2 |theta| + a |slope|) / lambda; a cross term adds d |slope| / lambda for

@@ -691,6 +691,9 @@ static int run_cfg(const bench_scene *s, cfg *c, double *I)
         d.tol = c->tol;
         d.receivers = s->box;
         if (c->method == BM_ALF_PROG) d.levels = c->levels;
+        /* alf-separable is the O(M) sum itself; the far-field table is the
+         * planner's model, charted with alf-table */
+        if (c->method == BM_ALF_SEP) d.far_field = -1;
         alf_gather *g;
         if (alf_gather_create(&d, &g, &e)) {
             snprintf(c->note, sizeof c->note, "%.190s", e.msg);

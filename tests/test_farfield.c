@@ -4,6 +4,7 @@
  * bound holds and is not vacuous, and where it must not be used. */
 #include "alf.h"
 #include "check.h"
+#include "internal.h"   /* the far-field table and the sum over samples, for section 7 */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -77,7 +78,7 @@ static int slits_of(const setup *s, alf_slit *sl, int max)
         step = s->pitch;
     }
     if (n > max) n = max;
-    for (int i = 0; i < n; i++) sl[i] = (alf_slit){(i - 0.5 * (n - 1)) * step, w};
+    for (int i = 0; i < n; i++) sl[i] = (alf_slit){s->center + (i - 0.5 * (n - 1)) * step, w};
     return n;
 }
 
@@ -118,7 +119,7 @@ static setup at_fresnel(setup s, double nf, double feature, double lobes)
 {
     double h = half_span(&s);
     s.Z0 = s.Z1 = h * h / (s.lambda * nf);
-    double c = s.th0 * s.Z0, w = lobes * s.lambda * s.Z0 / feature;
+    double c = s.center + s.th0 * s.Z0, w = lobes * s.lambda * s.Z0 / feature;
     s.X0 = c - w, s.X1 = c + w;
     return s;
 }
@@ -564,6 +565,154 @@ static void test_lens_focus(void)
     alf_gather_destroy(g);
 }
 
+/* ------------------------- 7. closed-form nodes: slits and gratings */
+
+/* The transformer the gather makes for the setup's x axis. */
+static alf_transformer *tx_of(const setup *s)
+{
+    alf_gather_desc d = desc_of(s, ALF_METHOD_SEPARABLE, 1e-4, 0);
+    alf_transformer *t;
+    alf_error e;
+    if (alf_transformer_create(&d.occ.x, s->lambda, &t, &e)) {
+        check_true("transformer created", 0, e.msg);
+        exit(check_summary("test_farfield"));
+    }
+    return t;
+}
+
+/* Largest |closed-form node - sum over g's samples at that node| / peak,
+ * every stride-th node of f's table; with g3 (3x the samples of g) the
+ * Richardson value (9 S(3M) - S(M))/8, which cancels the midpoint rule's
+ * h^2 term where every kink of T in x stays on a cell's edge or centre. */
+static double node_err(const alf_gather *f, const alf_gather *g, const alf_gather *g3, int stride, int *checked)
+{
+    int n;
+    double th0, dth, pk = 0, worst = 0;
+    const double *tab = alf__gather_far_table(f, 0, &n, &th0, &dth);
+    *checked = 0;
+    if (!tab) return INFINITY;
+    for (int j = 0; j < n; j++) pk = fmax(pk, tab[j]);
+    int m = (n + stride - 1) / stride;
+#pragma omp parallel for schedule(dynamic, 16) reduction(max : worst)
+    for (int q = 0; q < m; q++) {
+        int j = q * stride;
+        double th = th0 + j * dth, v = alf__gather_far_sum(g, 0, th);
+        if (g3) v = (9 * alf__gather_far_sum(g3, 0, th) - v) / 8;
+        worst = fmax(worst, fabs(tab[j] - v));
+    }
+    *checked = m;
+    return worst / pk;
+}
+
+static void test_closed_form(void)
+{
+    setup y_off = YOUNG, five = {.kind = ALF_TX_SLITS, .width = 0.02 * MM, .sep = 0.05 * MM, .count = 5, .lambda = 600 * NM};
+    setup g_off = GRATING, five_off = five, wavy = {.kind = ALF_TX_SLITS, .width = 0.01 * MM, .sep = 0.1 * MM, .count = 2,
+                                                    .lambda = 550 * NM};
+    setup fab = {.kind = ALF_TX_BIN_GRATING, .width = 2 * MM, .pitch = 0.1 * MM, .duty = 0.5, .lambda = 550 * NM};
+    setup sg = {.kind = ALF_TX_SIN_GRATING, .width = 0.5 * MM, .pitch = 0.05 * MM, .lambda = 600 * NM, .modulation = 0.8,
+                .center = -0.04 * MM};
+    y_off.center = 0.3 * MM, y_off.th0 = -2e-3;
+    five_off.center = -0.11 * MM, five_off.th0 = 1.5e-3;
+    /* 0.52 mm of 0.05 mm pitch: the transformer keeps floor(W/p) = 10 whole slits, centred */
+    g_off.width = 0.52 * MM, g_off.center = 0.07 * MM, g_off.th0 = 1e-3;
+    /* m: cells per unit for the Richardson check (the sinusoid's 10
+     * periods across one unit want more) */
+    struct { const char *name; setup s; double nf, feature, lobes; int fresnel, m; } cases[] = {
+        {"single slit", SLIT, 1e-3, SLIT.width, 6, 1, 2000},
+        {"Young's pair", YOUNG, 5e-3, YOUNG.width, 2, 1, 2000},
+        {"Young's pair at 0.3 mm, -2 mrad", y_off, 5e-3, YOUNG.width, 2, 1, 2000},
+        {"wavy's pair 0.01/0.1 mm", wavy, 5e-3, wavy.width, 2, 1, 2000},
+        {"5 slits", five, 3e-3, five.width, 2, 1, 2000},
+        {"5 slits at -0.11 mm, 1.5 mrad", five_off, 3e-3, five.width, 2, 1, 2000},
+        {"grating tile 10 x 0.015 mm", GRATING, 2e-3, GRATING.pitch, 3.5, 1, 2000},
+        {"grating 0.52 mm tile at 0.07 mm, 1 mrad", g_off, 2e-3, GRATING.pitch, 3.5, 1, 2000},
+        {"fabric tile 20 x 0.05 mm (duty 0.5)", fab, 2e-3, fab.pitch, 2.5, 1, 1000},
+        {"sin grating m 0.8 at -0.04 mm", sg, 1e-3, sg.pitch, 1.5, 0, 8000},
+    };
+    double tol = 1e-4;
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        setup s = at_fresnel(cases[k].s, cases[k].nf, cases[k].feature, cases[k].lobes);
+        alf_gather_desc d = desc_of(&s, ALF_METHOD_SEPARABLE, tol, 0);
+        alf_gather *f = make(&d);
+        const alf_plan *p = alf_gather_plan(f);
+        char lab[160], msg[256];
+        int checked;
+        snprintf(msg, sizeof msg, "far_field %d, N_F %.3g, bound %.2g, %d nodes, %d samples", p->x.far_field,
+                 p->x.fresnel_number, p->x.far_field_error, p->x.table_n, p->x.samples);
+        snprintf(lab, sizeof lab, "7 %s: auto takes it, closed-form nodes", cases[k].name);
+        check_true(lab, p->x.far_field == 1 && strstr(p->reason, "x far field: ") && strstr(p->reason, "closed form)"), msg);
+        /* the planner's own samples, as the table was filled before: the
+         * midpoint rule sized to tol/2 at the receivers' probes, here at
+         * Z = infinity (its nodes), within the planner's tol */
+        double e = node_err(f, f, NULL, 1, &checked);
+        snprintf(lab, sizeof lab, "7 %s: vs the sum over its %d samples, all %d nodes / peak", cases[k].name,
+                 p->x.samples, checked);
+        check_report(e <= tol, lab, "%.3e <= tol %.0e (%.2f of tol/2)", e, tol, e / (0.5 * tol));
+        /* many more samples: the midpoint rule converges onto the closed form.
+         * T's kinks in x (slit centres, pair midpoints, their +-a/2) sit at
+         * multiples of half the narrowest interval from its ends when every
+         * interval is a whole number of the narrowest (merged ones too):
+         * M (even) cells on each such unit keep them on cell edges at M and 3M. */
+        alf_transformer *t = tx_of(&s);
+        const alf_interval *iv;
+        int niv = alf_transformer_support(t, &iv), units = 0, whole = 1;
+        double unit = INFINITY;
+        for (int i = 0; i < niv; i++) unit = fmin(unit, iv[i].hi - iv[i].lo);
+        for (int i = 0; i < niv; i++) {
+            double q = (iv[i].hi - iv[i].lo) / unit;
+            whole &= fabs(q - round(q)) <= 1e-9 * q;
+            units += (int)round(q);
+        }
+        alf_transformer_destroy(t);
+        int M = cases[k].m, stride = p->x.table_n / 150 + 1;
+        d.far_field = -1;
+        d.samples = units * M;
+        alf_gather *g = make(&d);
+        d.samples = units * 3 * M;
+        alf_gather *g3 = make(&d);
+        double raw = node_err(f, g3, NULL, stride, &checked), rich = node_err(f, g, g3, stride, &checked);
+        snprintf(lab, sizeof lab, "7 %s: vs Richardson of %d, %d samples, %d nodes / peak", cases[k].name, units * M,
+                 3 * units * M, checked);
+        check_report(whole && rich <= 1e-12, lab, "%.3e <= 1.000e-12 (at %d alone %.2e; %d intervals, %d units)", rich,
+                     3 * units * M, raw, niv, units);
+        alf_gather_destroy(g);
+        alf_gather_destroy(g3);
+        /* exact nodes: what is left against Fresnel is the approximation's
+         * bound and Catmull-Rom's tol/4, no midpoint rule */
+        if (cases[k].fresnel) {
+            double b = p->x.far_field_error, r = err_vs_ref(f, &s, s.Z0, 1);
+            snprintf(lab, sizeof lab, "7 %s: vs Fresnel integrals / peak <= bound + tol/4", cases[k].name);
+            check_report(r <= b + 0.25 * tol, lab, "%.3e <= %.2e + %.1e", r, b, 0.25 * tol);
+        }
+        alf_gather_destroy(f);
+    }
+
+    /* The fabric scene's gather (engine/eng_frame.c fabric_desc): a 2 mm tile
+     * at Z = 100 W^2/lambda, tol 1e-3, receivers over +-2.2 tan(fov/2) Z;
+     * its many samples made a summed table cost more than the receivers. */
+    setup fs = fab;
+    fs.width = 2 * MM;
+    fs.Z0 = fs.Z1 = 100 * fs.width * fs.width / fs.lambda;
+    fs.X1 = 2.2 * tan(2.5 * M_PI / 180) * fs.Z0, fs.X0 = -fs.X1;
+    long counts[] = {0, 2048};
+    for (int c = 0; c < 2; c++) {
+        alf_gather_desc d = desc_of(&fs, ALF_METHOD_SEPARABLE, 1e-3, 0);
+        d.occ.y = d.occ.x;
+        d.receivers.lo[1] = fs.X0, d.receivers.hi[1] = fs.X1;
+        d.receiver_count = counts[c];
+        alf_gather *g = make(&d);
+        const alf_plan *p = alf_gather_plan(g);
+        char lab[128], msg[256];
+        snprintf(msg, sizeof msg, "x %d y %d, %d nodes, %d samples, N_F %.3g, bound %.2g", p->x.far_field,
+                 p->y.far_field, p->x.table_n, p->x.samples, p->x.fresnel_number, p->x.far_field_error);
+        snprintf(lab, sizeof lab, "7 fabric scene, receiver_count %ld: both axes far field", counts[c]);
+        check_true(lab, p->x.far_field && p->y.far_field && strstr(p->reason, "closed form)"), msg);
+        if (c == 0) printf("     fabric: %s\n", p->reason);
+        alf_gather_destroy(g);
+    }
+}
+
 int main(void)
 {
     printf("far-field shortcut of the ALF gather vs Fresnel integrals\n");
@@ -573,5 +722,6 @@ int main(void)
     test_never();
     test_consistency();
     test_lens_focus();
+    test_closed_form();
     return check_summary("test_farfield");
 }
