@@ -1812,6 +1812,12 @@ static void targets(void)
                  "ms; %d gathers planned in %d frames after the first, which planned the table in %.0f ms); %s", g, sh,
                  planned, reps, cold, sum);
         target("wavy 512x512 animated (renderer)", "wavy", 1e3 / ms, 30, "fps", 1, note);
+        double sh_alf = sh, ms_alf = ms;
+        es.has_occluder = 0;
+        double ms0 = frame_ms(&es, reps, 1.0 / 30, &g, &sh, &cold, NULL, sum, sizeof sum);
+        snprintf(note, sizeof note, "eng_frame_render shading pass with the occluder %.1f ms vs without %.1f ms (whole frames "
+                 "%.1f / %.1f ms)", sh_alf, sh, ms_alf, ms0);
+        target("wavy 512x512 animated: shading with ALF / plain diffuse (frame)", "wavy", sh_alf / sh, 3, "x", 0, note);
     }
     {
         double err = NAN, gms = NAN;

@@ -47,6 +47,7 @@ static eng_result make_mesh(const eng_mesh_spec *m, double t, int id, eng_mesh *
 typedef struct optics {
     int nl;
     int borrowed;                          /* the gathers and shadow map belong to a frame's cache */
+    unsigned char *mask;                   /* per pixel: lit, as the receivers were found (this frame's) */
     alf_gather *g[ALF_MAX_WAVELENGTHS];
     double th0[2], cen[2], half[2], spread[2], zs; /* beam: centre slope, centre and half width at the occluder, spread */
     double org[3], u[3], v[3], n[3];       /* the occluder's frame */
@@ -57,6 +58,8 @@ typedef struct optics {
 
 static void optics_free(optics *o)
 {
+    free(o->mask);
+    o->mask = NULL;
     if (o->borrowed) return;
     for (int l = 0; l < o->nl; l++) alf_gather_destroy(o->g[l]);
     eng_shadow_destroy(o->shadow);
@@ -314,11 +317,16 @@ static long surface_desc(const eng_scene *s, const eng_gbuffer *gb, optics *o, a
     /* Receivers: the visible pixels the occluder lights (inside its beam,
      * not in shadow), in the occluder frame. */
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY}, th[2] = {0, 0};
-    long count = 0;
-    for (long k = 0; k < (long)gb->w * gb->h; k++) {
+    long count = 0, np = (long)gb->w * gb->h;
+    free(o->mask);
+    o->mask = calloc((size_t)np, 1); /* NULL: shading tests each pixel again */
+    unsigned char *mask = o->mask;
+#pragma omp parallel for schedule(static) reduction(min : lo[:3]) reduction(max : hi[:3], th[:2]) reduction(+ : count)
+    for (long k = 0; k < np; k++) {
         if (gb->id[k] < 0) continue;
         double p[3];
         if (!lit_at(o, gb->pos + 3 * k, p)) continue;
+        if (mask) mask[k] = 1;
         for (int c = 0; c < 3; c++) lo[c] = fmin(lo[c], p[c]), hi[c] = fmax(hi[c], p[c]);
         /* theta2 - theta1 at the occluder's edges: the angles this pixel needs */
         for (int c = 0; c < 2; c++)
@@ -698,7 +706,7 @@ static void shade_surface(const eng_scene *s, const eng_gbuffer *gb, const optic
                 if (o->nl > 0) {
                     double loc[3];
                     to_local(o, p, loc);
-                    if (lit ? lit[k] : lit_at(o, p, loc)) {
+                    if (lit ? lit[k] : o->mask ? o->mask[k] : lit_at(o, p, loc)) {
                         double irr[ALF_MAX_WAVELENGTHS], rgb[3];
                         const double *cx = line_values(&cols, i, 0, loc), *cy = line_values(&rows, j, 1, loc);
                         for (int l = 0; l < nl; l++) {
