@@ -1558,10 +1558,14 @@ static void target(const char *name, const char *scene, double measured, double 
     const char *st = isnan(measured) ? "N/A" : pass ? "PASS" : "MISS";
     printf("| %s | %.4g %s | %s %.4g %s | %s%s%s | %s |\n", name, measured, unit, higher_is_better ? ">=" : "<=", bound, unit,
            st, by[0] ? ", " : "", by, note);
-    char n2[400];
+    char n2[400], n1[160];
     snprintf(n2, sizeof n2, "%s%s%s", by, by[0] ? "; " : "", note);
+    snprintf(n1, sizeof n1, "%s", name);
     clean(n2);
-    fprintf(tf, "%s,%s,%.6g,%.6g,%s,%s,%s\n", name, scene, measured, bound, unit, st, n2);
+    clean(n1);
+    /* margin: how far inside its bound a target is (> 1 passes), for the chart */
+    double margin = higher_is_better ? measured / bound : bound / measured;
+    fprintf(tf, "%s,%s,%.6g,%.6g,%s,%s,%.6g,%s\n", n1, scene, measured, bound, unit, st, margin, n2);
 }
 
 /* Median whole-frame time of eng_frame_render (after one warm-up frame);
@@ -1768,7 +1772,7 @@ static double wavy_cached_ms(int w, double *err_out, double *gbuf_ms, char *why,
 
 static void targets(void)
 {
-    tf = csv_open("targets.csv", "target,scene,measured,bound,unit,status,note");
+    tf = csv_open("targets.csv", "target,scene,measured,bound,unit,status,margin,note");
     printf("\nTargets (issue 5) on this machine; benchmarks, not tests\n\n");
     printf("| target | measured | bound | status | note |\n|---|---|---|---|---|\n");
     eng_scene es;
@@ -1801,7 +1805,7 @@ static void targets(void)
         snprintf(note, sizeof note, "the planner's count: %s; 7 against 31 wavelengths Delta E %.3g; frames after the first "
                  "(G-buffer %.1f ms; shading %.1f ms; first frame %.0f ms)", wc.reason, wc.delta_e_7, g, sh, cold);
         char name[96];
-        snprintf(name, sizeof name, "young 512x512 white, planner's %d wavelengths, per frame (renderer)", wc.n);
+        snprintf(name, sizeof name, "young 512x512 white with the planner's %d wavelengths per frame (renderer)", wc.n);
         target(name, "young", ms, 50, "ms", 0, note);
     }
 

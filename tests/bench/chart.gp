@@ -113,3 +113,31 @@ if (exists_file(f)) {
     unset multiplot
     unset output
 }
+
+# Targets: how far inside (> 1) or outside (< 1) its bound each target is
+f = dir . "/targets.csv"
+if (exists_file(f)) {
+    set output dir . "/targets.png"
+    set terminal pngcairo size 1100,560 enhanced font "DejaVu Sans,10"
+    unset key
+    unset logscale
+    set logscale x
+    set format x "%g"
+    set xrange [1e-4:1e3]
+    set xlabel "margin to the bound (> 1 passes; < 1: missed by 1/margin)"
+    set lmargin 68
+    set rmargin 4
+    unset ylabel
+    set ytics scale 0 font ",9"
+    set yrange [-0.7:*] reverse
+    set grid xtics
+    set title "Targets of issue 5 on this machine"
+    set style fill solid 0.8 noborder
+    set arrow 1 from 1, graph 0 to 1, graph 1 nohead lw 2 lc rgb "black"
+    plot f every ::1 using (sqrt($7)):0:($7 < 1 ? $7 : 1):($7 < 1 ? 1 : $7):($0 - 0.35):($0 + 0.35): \
+         ($7 >= 1 ? 0x1a9641 : 0xd7191c):ytic(1) with boxxyerror lc rgb variable
+    unset arrow 1
+    set lmargin
+    set rmargin
+    unset output
+}
