@@ -583,6 +583,17 @@ static void footprint(const optics *o, const eng_gbuffer *gb, int i, int j, cons
     }
 }
 
+/* Whether filtered() would average more than the point at this lambda
+ * (its own expression, so the answer is the same bit for bit). */
+static int needs_filter(const optics *o, double lambda, const double loc[3], const double half[2])
+{
+    for (int c = 0; c < 2; c++) {
+        double f = 2 * o->half[c] / (lambda * loc[2]);
+        if (ceil(2 * half[c] * f * 4) > 1) return 1;
+    }
+    return 0;
+}
+
 /* Box filter of I over the footprint: I is Ix Iy, so its mean over an
  * axis-aligned box is the product of the axes' means, each by the midpoint
  * rule with enough points for the finest fringe, span / (lambda Z), 4 to a
@@ -675,6 +686,8 @@ static void shade_surface(const eng_scene *s, const eng_gbuffer *gb, const optic
 {
     eng_tile_grid grid = gb->grid;
     int nl = f->nl;
+    double lambda_min = INFINITY;
+    for (int l = 0; l < nl; l++) lambda_min = fmin(lambda_min, s->spectrum.lambda[l]);
     line_cache cols = {0}, rows = {0};
     if (!lit && o->planar && o->nl > 0 && s->render.method != ALF_METHOD_BRUTE && s->render.levels <= 1 &&
         (!line_cache_make(gb, o, 0, &cols) || !line_cache_make(gb, o, 1, &rows)))
@@ -725,7 +738,9 @@ static void shade_surface(const eng_scene *s, const eng_gbuffer *gb, const optic
                             double half[2], fr = INFINITY;
                             int n[2] = {0, 0};
                             footprint(o, gb, i, j, loc, half);
-                            for (int l = 0; l < nl; l++) {
+                            /* the shortest wavelength has the finest fringes:
+                             * if it needs no filter, none does */
+                            for (int l = needs_filter(o, lambda_min, loc, half) ? 0 : nl; l < nl; l++) {
                                 int nw[2];
                                 double fw;
                                 irr[l] = filtered(o->g[l], o, s->spectrum.lambda[l], loc, half, irr[l], nw, &fw);
