@@ -48,6 +48,7 @@ typedef struct optics {
     int nl;
     int borrowed;                          /* the gathers and shadow map belong to a frame's cache */
     unsigned char *mask;                   /* per pixel: lit, as the receivers were found (this frame's) */
+    int mask_kept;                         /* mask belongs to the frame's cache (reused, not freed) */
     alf_gather *g[ALF_MAX_WAVELENGTHS];
     double th0[2], cen[2], half[2], spread[2], zs; /* beam: centre slope, centre and half width at the occluder, spread */
     double org[3], u[3], v[3], n[3];       /* the occluder's frame */
@@ -58,7 +59,7 @@ typedef struct optics {
 
 static void optics_free(optics *o)
 {
-    free(o->mask);
+    if (!o->mask_kept) free(o->mask);
     o->mask = NULL;
     if (o->borrowed) return;
     for (int l = 0; l < o->nl; l++) alf_gather_destroy(o->g[l]);
@@ -89,6 +90,8 @@ struct eng_frame_cache {
     eng_mesh_spec meshes[ENG_SCENE_MAX_MESHES];
     double time;
     int reused, planned;                   /* this render's gathers */
+    unsigned char *mask;                   /* the lit mask's buffer, mask_n pixels, kept to spare page faults */
+    size_t mask_n;
 };
 
 static void cache_begin(struct eng_frame_cache *c)
@@ -112,6 +115,9 @@ static void cache_clear(struct eng_frame_cache *c)
     cache_end(c);
     eng_shadow_destroy(c->shadow);
     c->shadow = NULL;
+    free(c->mask);
+    c->mask = NULL;
+    c->mask_n = 0;
 }
 
 /* A gather for desc d (zeroed before it was filled, so memcmp sees fields):
@@ -318,8 +324,8 @@ static long surface_desc(const eng_scene *s, const eng_gbuffer *gb, optics *o, a
      * not in shadow), in the occluder frame. */
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY}, th[2] = {0, 0};
     long count = 0, np = (long)gb->w * gb->h;
-    free(o->mask);
-    o->mask = calloc((size_t)np, 1); /* NULL: shading tests each pixel again */
+    if (o->mask) memset(o->mask, 0, (size_t)np);
+    else o->mask = calloc((size_t)np, 1); /* NULL: shading tests each pixel again */
     unsigned char *mask = o->mask;
 #pragma omp parallel for schedule(static) reduction(min : lo[:3]) reduction(max : hi[:3], th[:2]) reduction(+ : count)
     for (long k = 0; k < np; k++) {
@@ -333,7 +339,8 @@ static long surface_desc(const eng_scene *s, const eng_gbuffer *gb, optics *o, a
             for (int e = -1; e <= 1; e += 2) {
                 double x = o->cen[c] + e * o->half[c];
                 double t1 = o->zs > 0 ? (x + o->th0[c] * o->zs) / o->zs : o->th0[c];
-                th[c] = fmax(th[c], fabs((p[c] - x) / p[2] - t1));
+                double a = fabs((p[c] - x) / p[2] - t1); /* finite: p[2] > 0 in the beam */
+                if (a > th[c]) th[c] = a;
             }
         count++;
     }
@@ -369,6 +376,13 @@ static eng_result optics_make(const eng_scene *s, const eng_gbuffer *gb, const e
 {
     eng_result r = optics_beam(s, meshes, nm, cache, o, err);
     if (r) return r;
+    size_t np = (size_t)gb->w * gb->h;
+    if (cache && cache->mask_n != np) {
+        free(cache->mask);
+        cache->mask = malloc(np);
+        cache->mask_n = cache->mask ? np : 0;
+    }
+    if (cache && cache->mask) o->mask = cache->mask, o->mask_kept = 1;
     alf_gather_desc d;
     if (surface_desc(s, gb, o, method, levels, &d) == 0) return ENG_OK;
     alf_error ae;
