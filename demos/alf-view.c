@@ -241,8 +241,8 @@ typedef struct scene_state {
     double log_range;           /* 0: the scene's */
     double time;                /* animation time, s */
     int white;                  /* scene file: white light instead of the file's spectrum */
-    int wl_n;                   /* white light: the count the planner chose when it was switched on, 0 not yet */
-    double wl_de7;              /* and its colour test's Delta E of 7 against 31 wavelengths */
+    int wl_planned;             /* white light: wl holds the planner's spectrum, chosen when it was switched on */
+    alf_spectrum wl;
 } scene_state;
 
 typedef struct view {
@@ -368,18 +368,11 @@ static eng_result view_build(view *v, int cur, eng_scene *out, eng_error *e)
          * the scene first shown): replanning at every key would stall the
          * view for a second each time. */
         alf_spectrum_choice c;
-        if (ss->wl_n == 0) {
+        if (!ss->wl_planned) {
             if ((r = eng_scene_plan_wavelengths(&s, 0, &c, e))) return r;
-            ss->wl_n = s.spectrum.n, ss->wl_de7 = c.delta_e_7;
+            ss->wl = s.spectrum, ss->wl_planned = 1;
         } else {
-            double lo = (s.spectrum.lambda[0] - 0.5 * (s.spectrum.lambda[1] - s.spectrum.lambda[0])) * 1e9;
-            double hi = (s.spectrum.lambda[s.spectrum.n - 1] + 0.5 * (s.spectrum.lambda[1] - s.spectrum.lambda[0])) * 1e9;
-            alf_error ae;
-            if (alf_spectrum_make(&s.spectrum, ss->wl_n, lo, hi, &ae)) {
-                snprintf(e->msg, sizeof e->msg, "%s", ae.msg);
-                return e->code = ENG_ERR_PARAM;
-            }
-            s.spectrum_auto = 0;
+            s.spectrum = ss->wl, s.spectrum_auto = 0;
         }
     }
     *out = s;
@@ -524,7 +517,7 @@ static void view_white(view *v)
         return;
     }
     int white = v->s.spectrum.n == 1;
-    ss->wl_n = 0; /* plan the count afresh for this view */
+    ss->wl_planned = 0; /* plan the count afresh for this view */
     if (v->cur == FILE_SCENE) ss->white = white;
     else {
         ss->ov.white = white;
@@ -731,7 +724,7 @@ static int status_lines(const view *v, char lines[][STATUS_LEN], int max)
     const eng_scene *s = &v->s;
     char wl[48], tone[48], p[STATUS_LEN] = "";
     if (s->spectrum.n == 1) snprintf(wl, sizeof wl, "%.0f nm", s->spectrum.lambda[0] * 1e9);
-    else if (v->ss[v->cur].wl_n)
+    else if (v->ss[v->cur].wl_planned)
         snprintf(wl, sizeof wl, "white (%d wavelengths, planned)", s->spectrum.n);
     else snprintf(wl, sizeof wl, "white (%d wavelengths)", s->spectrum.n);
     if (s->render.tonemap == ENG_TONE_LOG)

@@ -398,8 +398,6 @@ static eng_result optics_make(const eng_scene *s, const eng_gbuffer *gb, const e
     return ENG_OK;
 }
 
-/* Lens: the edge response per wavelength, E(X) = int_{-inf}^X LSF / int LSF,
- * by the trapezoid rule on a grid far finer than the PSF's first zero. */
 /* The edge response at one wavelength over the sensor's w columns,
  * E(X) = int_{-inf}^X LSF / int LSF, by the trapezoid rule on a grid far
  * finer than the PSF's first zero. cache NULL: the gather is made and freed

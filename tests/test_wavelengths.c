@@ -69,21 +69,20 @@ static void planned(const char *name, const eng_scene_overrides *o, const char *
     check_true(nm, c.n == s.spectrum.n && !s.spectrum_auto && c.ntried > 0, what);
     double *ref = colours(&s, 31), *got = colours(&s, c.n);
     double de = worst_de(got, ref);
+    /* The choice is made on probes (4 per finest fringe); the frame's pixels
+     * are other points of the same pattern, so its worst case may exceed the
+     * probes' by their sampling error: a quarter is allowed, no more. */
     snprintf(nm, sizeof nm, "%s: %d wavelengths' frame vs 31's, dE", label, c.n);
     check_le(nm, de, 1.25 * c.max_delta_e);
     /* the count tried just below the choice fails on the frame too */
-    int below = 0;
+    int qb = -1;
     for (int q = 0; q < c.ntried; q++)
-        if (c.tried[q] < c.n) below = c.tried[q];
-    if (below) {
-        double *lo = colours(&s, below);
+        if (c.tried[q] < c.n) qb = q;
+    if (qb >= 0) {
+        double *lo = colours(&s, c.tried[qb]);
         double d2 = worst_de(lo, ref);
-        snprintf(nm, sizeof nm, "%s: %d wavelengths' frame vs 31's, dE", label, below);
-        snprintf(what, sizeof what, "%.3g > %.3g (the probes said %.3g)", d2, c.max_delta_e,
-                 c.delta_e[below == c.tried[0] ? 0 : 0]);
-        for (int q = 0; q < c.ntried; q++)
-            if (c.tried[q] == below)
-                snprintf(what, sizeof what, "%.3g > %.3g (the probes said %.3g)", d2, c.max_delta_e, c.delta_e[q]);
+        snprintf(nm, sizeof nm, "%s: %d wavelengths' frame vs 31's, dE", label, c.tried[qb]);
+        snprintf(what, sizeof what, "%.3g > %.3g (the probes said %.3g)", d2, c.max_delta_e, c.delta_e[qb]);
         check_true(nm, d2 > c.max_delta_e, what);
         free(lo);
     }
