@@ -342,6 +342,81 @@ typedef struct alf_spectrum_choice {
 alf_result alf_spectrum_choose(const alf_gather_desc *d, double lo_nm, double hi_nm, double max_delta_e,
                                alf_spectrum_choice *out, alf_error *err);
 
+/* The same colour test on any receivers: p->colours fills 3 p->n doubles,
+ * the linear sRGB of each probe under spectrum s (alf_spectrum_resolve of
+ * its irradiance at every wavelength of s), for s with the counts tried,
+ * 31 and, when no count passes, 61. Colours are scaled by the reference's
+ * brightest channel and clamped at 0 as above. A lens's sensor line, a set
+ * of pixels, anything whose colour depends on the wavelength count. */
+typedef alf_result (*alf_colours_fn)(void *user, const alf_spectrum *s, double *rgb, alf_error *err);
+typedef struct alf_colour_probes {
+    size_t n;                   /* probes */
+    alf_colours_fn colours;
+    void *user;                 /* passed to colours, borrowed */
+} alf_colour_probes;
+alf_result alf_spectrum_choose_probes(const alf_colour_probes *p, double lo_nm, double hi_nm, double max_delta_e,
+                                      alf_spectrum_choice *out, alf_error *err);
+
+/* ------------------------------------------------- shared optical rules
+ * One home for each rule the engine, the plugin and the bench all apply. */
+
+/* The source as seen from the occluder frame (u, v, n of alf_occluder_frame):
+ * a plane wave's tangents th0 = (d.u, d.v) / d.n, or a point source's offset
+ * xs and distance zs > 0 before the plane, with th0 the slope of its ray
+ * through the occluder's origin, -xs / zs. ALF_ERR_GEOMETRY when the light
+ * does not travel through the occluder. Thread-safe (pure). */
+typedef struct alf_source_local {
+    int point;          /* 1: a point source at (xs, -zs) */
+    double th0[2];      /* slope of the central ray per axis */
+    double xs[2];       /* POINT: position in the occluder plane's axes, m */
+    double zs;          /* POINT: distance before the occluder, m; 0 for a plane wave */
+} alf_source_local;
+alf_result alf_source_local_make(const alf_occluder *occ, const alf_source *src, alf_source_local *dest,
+                                 alf_error *err);
+
+/* Finest fringe frequency (cycles per metre) that intensity behind a
+ * pattern of span D can hold at distance Z: D / (lambda Z), the frequency of
+ * the interference between its outermost edges. Pure. */
+double alf_fringe_frequency(double span, double lambda, double Z);
+/* A distance at which an opening of width W is in its far zone for
+ * practical purposes: 100 W^2 / lambda, Fresnel number 1/400. Pure. */
+double alf_fraunhofer_distance(double width, double lambda);
+
+/* Kept gathers: the one way a plan is kept between frames. A set holds one
+ * gather per slot; alf_gather_set_update makes the gathers for n descs and
+ * keeps, instead of re-planning, any gather whose desc equals byte for byte
+ * one the set made before (build descs from zeroed structs: padding is
+ * compared), so what it returns is what a fresh set would make. All or
+ * nothing: on failure the set keeps what it had. kept and planned (may be
+ * NULL) count this update's gathers. Not thread-safe: one thread updates,
+ * while nobody reads; alf_gather_set_get is then safe from any thread. */
+#define ALF_GATHER_SET_MAX (2 * ALF_MAX_WAVELENGTHS)
+typedef struct alf_gather_set alf_gather_set;
+alf_result alf_gather_set_create(alf_gather_set **out, alf_error *err);
+void alf_gather_set_destroy(alf_gather_set *s);
+alf_result alf_gather_set_update(alf_gather_set *s, const alf_gather_desc *descs, int n, int *kept, int *planned,
+                                 alf_error *err);
+/* Gather of slot i, NULL if i is out of range; borrowed until the next update. */
+const alf_gather *alf_gather_set_get(const alf_gather_set *s, int i);
+int alf_gather_set_count(const alf_gather_set *s);
+void alf_gather_set_clear(alf_gather_set *s);
+
+/* Edge response of a lens: a step edge imaged through the lens onto a
+ * sensor at distance Z behind it, E(X) = int_{-inf}^X LSF / int LSF, the
+ * line spread function LSF(X) = Ix(X, Z) of the gather along the lens's x
+ * axis. alf_edge_desc fills a gather desc for it (occ.y made open, a
+ * separable gather on the line Z over +-R, R = max(sensor / 2 + 40 z0,
+ * 80 z0), z0 = lambda Z / a the PSF's first zero at the focal plane, a the
+ * aperture occ.x.width); alf_edge_response integrates that gather's LSF by
+ * the trapezoid rule on a grid of z0 / 8 and reads it at the centres of w
+ * columns across the sensor (width sensor_width, centred on the axis).
+ * d is the desc alf_edge_desc made and g a gather made from it. Pure and
+ * thread-safe; alf_edge_response runs an OpenMP loop inside. */
+alf_result alf_edge_desc(const alf_occluder *occ, const alf_source *src, double lambda, double Z, double sensor_width,
+                         int samples, double tol, alf_gather_desc *dest, alf_error *err);
+alf_result alf_edge_response(const alf_gather_desc *d, const alf_gather *g, double sensor_width, int w, double *row,
+                             alf_error *err);
+
 /* -------------------------------------------------- Fourier-optics reference
  * Written independently of the ALF path, to validate it. */
 

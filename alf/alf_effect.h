@@ -139,7 +139,25 @@ typedef struct alf_effect_desc {
     double beam_lobes;       /* beam widening in lambda_max / narrowest opening; 0: 10 */
     int shade_all;           /* 1: no beam culling */
     int two_sided;           /* 1: |cos| when normals are given */
+
+    int levels;              /* progressive levels of every gather (alf_gather_desc.levels); 0: none */
+    int fixed_receivers;     /* 1: the receivers do not move (a screen): plan for their exact box,
+                                not padded and snapped, and the angles from its corners */
+    int keep_inside;         /* 1: a plan from points keeps the gathers it has while every lit point
+                                lies inside their box (an accumulator, whose history is worth more
+                                than a tighter plan); 0: the plan is what a fresh effect would make */
 } alf_effect_desc;
+
+/* The beam, in the occluder frame: per axis the pattern's extent
+ * [xlo, xhi] at the occluder and its spread (radians each side), the
+ * central ray's slope th0, and zs the point source's distance (0: a plane
+ * wave). alf_beam_contains says whether an occluder-frame point is inside;
+ * an axis with cull[k] = 0 is not culled. */
+typedef struct alf_beam {
+    int cull[2];
+    double xlo[2], xhi[2], span[2], spread[2], th0[2], zs;
+} alf_beam;
+int alf_beam_contains(const alf_beam *b, const double local[3]);
 
 /* What the effect holds now. */
 typedef struct alf_effect_info {
@@ -148,17 +166,36 @@ typedef struct alf_effect_info {
     int dark;                /* planned, but no receiver in the beam: all 0 */
     size_t plan_points;      /* points given to the last alf_effect_plan (0 after a box plan) */
     size_t plan_lit;         /* of those, finite, behind the occluder and in the beam */
-    int kept;                /* the last plan's box equalled the one before: its gathers were kept */
+    int kept;                /* the last plan kept every gather it had (nothing re-planned) */
+    int gathers_kept, gathers_planned; /* of the last plan's gathers, kept and made afresh */
     alf_box box;             /* the box the gathers were planned for, OCCLUDER frame */
+    double theta_max[2];     /* and the planner's hints (alf_gather_desc): a gather made with these,  */
+    long receiver_count;     /* the box and the effect's desc at one wavelength is the plan's gather */
     alf_plan plan;           /* the planner's choice at the first wavelength */
 } alf_effect_info;
 
 alf_result alf_effect_create(const alf_effect_desc *desc, alf_effect **out, alf_error *err);
 void alf_effect_destroy(alf_effect *e);
+/* Gives the effect a new desc. A desc equal to the one it has (byte for
+ * byte) changes nothing, not even the plan; another one is checked as
+ * create checks it and needs a new plan (planned at once from
+ * desc.receivers if has_receivers), which keeps every gather whose own
+ * inputs did not change. On failure the effect is as it was. Not concurrent
+ * with shading. */
+alf_result alf_effect_update(alf_effect *e, const alf_effect_desc *d, alf_error *err);
 
 /* Plan from receivers: 3 doubles (world x, y, z) per point. Not concurrent
  * with shading. */
 alf_result alf_effect_plan(alf_effect *e, const double *positions, size_t count, alf_error *err);
+/* The same, with receivers (NULL: all) marking which points may receive
+ * light at all (a shadow map's verdict, a surface id), and lit (NULL: not
+ * wanted) getting 1 for each point that is a receiver inside the beam, 0
+ * otherwise: the points the plan was made for. The plan's hints are
+ * computed here: the angles the lit points need (theta_max) and how many
+ * evaluations the plan will serve (receiver_count, lit points times 16, or
+ * 256 with progressive levels). Runs an OpenMP loop over the points. */
+alf_result alf_effect_plan_masked(alf_effect *e, const double *positions, const unsigned char *receivers,
+                                  size_t count, unsigned char *lit, alf_error *err);
 /* Plan from a world-space box (lo <= hi, finite, all of it behind the occluder). */
 alf_result alf_effect_plan_box(alf_effect *e, const alf_box *world, alf_error *err);
 
@@ -170,13 +207,46 @@ alf_result alf_effect_shade(const alf_effect *e, const double *pos, const float 
 alf_result alf_effect_shade_rgb(const alf_effect *e, const double *pos, const float *normal, size_t count,
                                 float *rgb, alf_error *err);
 
-void alf_effect_query_info(const alf_effect *e, alf_effect_info *dest);
+void alf_effect_get_info(const alf_effect *e, alf_effect_info *dest);
 int alf_effect_nwavelengths(const alf_effect *e);
 /* The wavelengths and their sRGB weights. */
 const alf_spectrum *alf_effect_spectrum(const alf_effect *e);
 /* The gather of wavelength l, for direct use (alf_gather_axis and so on);
  * NULL when unplanned, dark, or l is out of range. Borrowed. */
 const alf_gather *alf_effect_gather(const alf_effect *e, int l);
+
+/* The colour test of alf_spectrum_choose (alf.h) over the receivers of the
+ * last plan (its box and angles): how many wavelengths white light over
+ * [lo_nm, hi_nm] needs there. The effect must be planned and not dark. */
+alf_result alf_effect_choose_wavelengths(const alf_effect *e, double lo_nm, double hi_nm, double max_delta_e,
+                                         alf_spectrum_choice *out, alf_error *err);
+
+/* For a renderer that shades pixels itself (the engine): the beam test and
+ * the occluder frame of alf_effect_shade, and the beam's numbers. Read-only,
+ * thread-safe. A NULL effect is outside every beam. */
+int alf_effect_in_beam(const alf_effect *e, const double world[3]);
+void alf_effect_to_local(const alf_effect *e, const double world[3], double local[3]);
+void alf_effect_get_beam(const alf_effect *e, alf_beam *dest);
+
+/* Footprint filtering: the box mean of I over a pixel's footprint, half
+ * widths half[2] along X and Y around the occluder-frame point loc, at
+ * wavelength l. I is Ix Iy, so the mean over an axis-aligned box is the
+ * product of the axes' means, each by the midpoint rule with 4 points per
+ * finest fringe (alf_fringe_frequency of the beam's extent), at most 64
+ * per axis where the axis is tabulated and 4 where each point is a whole
+ * gather. Returns `point` (the caller's point sample) where the pixel
+ * resolves the fringes; n gets the points used per axis and fringe_px the
+ * finest fringe period in footprints. footprint_needed says, from the same
+ * expression, whether any averaging happens at wavelength lambda (the
+ * shortest wavelength has the finest fringes: if it needs none, none does).
+ * Read-only, thread-safe. */
+int alf_effect_footprint_needed(const alf_effect *e, double lambda, const double loc[3], const double half[2]);
+double alf_effect_footprint(const alf_effect *e, int l, const double loc[3], const double half[2], double point,
+                            int n[2], double *fringe_px);
+/* How far the pattern moved between two occluder-frame points p and q, in
+ * units of the local fringe spacing lambda Z / span per axis (the worst
+ * axis): an accumulator reuses history where this is small. */
+double alf_effect_pattern_shift(const alf_effect *e, double lambda, const double p[3], const double q[3]);
 
 #ifdef __cplusplus
 }

@@ -218,37 +218,164 @@ typedef struct probe_grid {
     double *p[2];       /* positions along X and Y */
 } probe_grid;
 
-/* Per-wavelength axis factors over the grid: f[k][(l nz + kz) n[k] + i]. */
-typedef struct spectrum_axes {
-    alf_spectrum s;
-    double *f[2];
-} spectrum_axes;
+/* ------------------------------------------------ the test on any probes */
 
-static void axes_free(spectrum_axes *a)
+/* Lab colours of rgb times scale, negatives clamped to 0 (out of the sRGB
+ * gamut: a display shows them as 0). */
+static void to_lab(const double *rgb, size_t n, double scale, double *lab)
 {
-    free(a->f[0]);
-    free(a->f[1]);
-    a->f[0] = a->f[1] = NULL;
+#pragma omp parallel for schedule(static)
+    for (size_t i = 0; i < n; i++) {
+        double q[3];
+        for (int c = 0; c < 3; c++) q[c] = fmax(rgb[3 * i + c] * scale, 0.0);
+        linear_srgb_to_lab(q, lab + 3 * i);
+    }
 }
 
-/* The separable gather at every wavelength of s, evaluated along each axis
- * of the grid once: I(X, Y, Z) = Ix(X, Z) Iy(Y, Z) per wavelength. */
-static alf_result axes_eval(const alf_gather_desc *d, const probe_grid *g, spectrum_axes *a, alf_error *err)
+/* Worst Delta E76 of rgb times scale against the stored lab. */
+static double worst_delta(const double *rgb, size_t n, double scale, const double *lab)
 {
-    int n = a->s.n;
-    alf_result r;
-    for (int k = 0; k < 2; k++) {
-        a->f[k] = malloc(sizeof *a->f[k] * (size_t)n * (size_t)g->nz * (size_t)g->n[k]);
-        if (!a->f[k]) {
-            axes_free(a);
-            return alf__fail(err, ALF_ERR_ALLOC, "spectrum choice: out of memory for %d wavelengths", n);
-        }
+    double worst = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : worst)
+    for (size_t i = 0; i < n; i++) {
+        double q[3], m[3];
+        for (int c = 0; c < 3; c++) q[c] = fmax(rgb[3 * i + c] * scale, 0.0);
+        linear_srgb_to_lab(q, m);
+        double dl = m[0] - lab[3 * i], da = m[1] - lab[3 * i + 1], db = m[2] - lab[3 * i + 2];
+        worst = fmax(worst, sqrt(dl * dl + da * da + db * db));
     }
-    r = ALF_OK;
+    return worst;
+}
+
+static alf_result probe_colours(const alf_colour_probes *p, int n, double lo_nm, double hi_nm, double *rgb,
+                                alf_spectrum *s, alf_error *err)
+{
+    alf_error e2;
+    alf_result r = alf_spectrum_make(s, n, lo_nm, hi_nm, &e2);
+    if (r) return r;
+    return p->colours(p->user, s, rgb, err);
+}
+
+/* The reason line, from the choice's numbers. */
+static void choice_reason(alf_spectrum_choice *c, double thr, double check_de, const char *skipped, double lo_nm,
+                          double hi_nm)
+{
+    int len;
+    if (c->n < CHOOSE_REF) {
+        int q = 0;
+        while (c->tried[q] != c->n) q++;
+        len = snprintf(c->reason, sizeof c->reason, "chose %d wavelengths: worst Delta E76 %.3g <= %.3g against %d over %d probes",
+                       c->n, c->delta_e[q], thr, CHOOSE_REF, c->probes);
+        if (q > 0)
+            len += snprintf(c->reason + len, sizeof c->reason - (size_t)len, "; %d gives %.3g", c->tried[q - 1],
+                            c->delta_e[q - 1]);
+    } else {
+        len = snprintf(c->reason, sizeof c->reason,
+                       "chose %d wavelengths: no count below it reaches Delta E76 <= %.3g over %d probes "
+                       "(%d gives %.3g); %d against %d gives %.3g%s",
+                       CHOOSE_REF, thr, c->probes, c->ntried ? c->tried[c->ntried - 1] : 0,
+                       c->ntried ? c->delta_e[c->ntried - 1] : NAN, CHOOSE_REF, CHOOSE_CHECK, check_de,
+                       check_de <= thr ? "" : " (NOT CONVERGED: the receivers need more wavelengths than the cap)");
+    }
+    if (skipped[0] && len < (int)sizeof c->reason)
+        snprintf(c->reason + len, sizeof c->reason - (size_t)len, "; %s cannot be white-balanced over %g-%g nm", skipped,
+                 lo_nm, hi_nm);
+}
+
+alf_result alf_spectrum_choose_probes(const alf_colour_probes *p, double lo_nm, double hi_nm, double max_delta_e,
+                                      alf_spectrum_choice *out, alf_error *err)
+{
+    if (!p || !p->colours || !out || p->n == 0)
+        return alf__fail(err, ALF_ERR_PARAM, "spectrum choice: %s", !p || !p->colours ? "the probes' colours function is NULL"
+                                                                    : !out ? "out is NULL" : "no probes");
+    if (!isfinite(lo_nm) || !(lo_nm > 0.0) || !isfinite(hi_nm) || !(hi_nm > lo_nm) || !isfinite(max_delta_e))
+        return alf__fail(err, ALF_ERR_PARAM, "spectrum choice: band %g-%g nm or max_delta_e = %g is not valid", lo_nm,
+                         hi_nm, max_delta_e);
+    double thr = max_delta_e > 0.0 ? max_delta_e : CHOOSE_DEFAULT_DE;
+    size_t n = p->n;
+    double *ref = malloc(sizeof *ref * 3 * n), *rgb = malloc(sizeof *rgb * 3 * n), *lab = malloc(sizeof *lab * 3 * n);
+    alf_result r = ALF_OK;
+    alf_spectrum_choice c;
+    memset(&c, 0, sizeof c);
+    c.reference_n = CHOOSE_REF;
+    c.max_delta_e = thr;
+    c.probes = (int)n;
+    c.delta_e_7 = NAN;
+    alf_spectrum s;
+    if (!ref || !rgb || !lab) {
+        r = alf__fail(err, ALF_ERR_ALLOC, "spectrum choice: out of memory for %zu probes", n);
+        goto done;
+    }
+    alf_error e2;
+    if ((r = alf_spectrum_make(&s, CHOOSE_REF, lo_nm, hi_nm, &e2))) {
+        alf__fail(err, r, "spectrum choice: reference: %s", e2.msg);
+        goto done;
+    }
+    if ((r = p->colours(p->user, &s, ref, err))) goto done;
+    /* Every count is scaled as auto exposure scales a frame: the
+     * reference's brightest channel over the probes to 1. */
+    double peak = 0.0;
+    for (size_t i = 0; i < 3 * n; i++) peak = fmax(peak, ref[i]);
+    double scale = peak > 0.0 ? 1.0 / peak : 1.0;
+    to_lab(ref, n, scale, lab);
+    char skipped[64] = "";
+    for (int q = 0; q < CHOOSE_NCOUNTS; q++) {
+        if (alf_spectrum_make(&s, choose_counts[q], lo_nm, hi_nm, NULL)) {
+            /* too few wavelengths to balance white over this range */
+            size_t len = strlen(skipped);
+            snprintf(skipped + len, sizeof skipped - len, "%s%d", len ? ", " : "", choose_counts[q]);
+            continue;
+        }
+        if ((r = p->colours(p->user, &s, rgb, err))) goto done;
+        double de = worst_delta(rgb, n, scale, lab);
+        c.tried[c.ntried] = choose_counts[q];
+        c.delta_e[c.ntried++] = de;
+        if (choose_counts[q] == 7) c.delta_e_7 = de;
+    }
+    c.n = CHOOSE_REF;
+    for (int q = 0; q < c.ntried; q++)
+        if (c.delta_e[q] <= thr) {
+            c.n = c.tried[q];
+            break;
+        }
+    /* Nothing below the reference passes: is the reference itself converged? */
+    double check_de = NAN;
+    if (c.n == CHOOSE_REF && !probe_colours(p, CHOOSE_CHECK, lo_nm, hi_nm, rgb, &s, err)) {
+        to_lab(rgb, n, scale, lab);
+        check_de = worst_delta(ref, n, scale, lab);
+    }
+    choice_reason(&c, thr, check_de, skipped, lo_nm, hi_nm);
+    *out = c;
+done:
+    free(ref), free(rgb), free(lab);
+    return r;
+}
+
+/* ----------------------------------------- the test on a gather's receivers */
+
+typedef struct grid_user {
+    const alf_gather_desc *d;
+    const probe_grid *g;
+} grid_user;
+
+/* The separable gather at every wavelength of s, evaluated along each axis
+ * of the grid once, I(X, Y, Z) = Ix(X, Z) Iy(Y, Z), resolved per probe. */
+static alf_result grid_colours(void *user, const alf_spectrum *s, double *rgb, alf_error *err)
+{
+    const grid_user *u = user;
+    const probe_grid *g = u->g;
+    int n = s->n, nx = g->n[0], ny = g->n[1];
+    double *f[2];
+    for (int k = 0; k < 2; k++) f[k] = malloc(sizeof *f[k] * (size_t)n * (size_t)g->nz * (size_t)g->n[k]);
+    if (!f[0] || !f[1]) {
+        free(f[0]), free(f[1]);
+        return alf__fail(err, ALF_ERR_ALLOC, "spectrum choice: out of memory for %d wavelengths", n);
+    }
+    alf_result r = ALF_OK;
 #pragma omp parallel for schedule(dynamic, 1)
     for (int l = 0; l < n; l++) {
-        alf_gather_desc gd = *d;
-        gd.lambda = a->s.lambda[l];
+        alf_gather_desc gd = *u->d;
+        gd.lambda = s->lambda[l];
         gd.method = ALF_METHOD_SEPARABLE;
         gd.levels = 0;
         gd.tx = gd.ty = NULL;
@@ -257,61 +384,36 @@ static alf_result axes_eval(const alf_gather_desc *d, const probe_grid *g, spect
         alf_result rl = alf_gather_create(&gd, &gat, &el);
         if (rl) {
 #pragma omp critical(alf_spectrum_choose_err)
-            if (!r) {
-                r = alf__fail(err, rl, "spectrum choice at %.4g nm: %s", gd.lambda * 1e9, el.msg);
-            }
+            if (!r) r = alf__fail(err, rl, "spectrum choice at %.4g nm: %s", gd.lambda * 1e9, el.msg);
             continue;
         }
         for (int k = 0; k < 2; k++)
             for (int kz = 0; kz < g->nz; kz++) {
-                double *row = a->f[k] + ((size_t)l * g->nz + kz) * g->n[k];
+                double *row = f[k] + ((size_t)l * g->nz + kz) * g->n[k];
                 for (int i = 0; i < g->n[k]; i++) row[i] = alf_gather_axis(gat, k, g->p[k][i], g->z[kz]);
             }
         alf_gather_destroy(gat);
     }
-    if (r) axes_free(a);
-    return r;
-}
-
-/* Colours at every probe, times scale, negatives clamped to 0 (out of the
- * sRGB gamut: a display shows them as 0). PASS_PEAK returns the largest
- * channel; PASS_STORE stores each probe's L*a*b* in lab; PASS_COMPARE
- * returns the worst Delta E against lab. */
-enum { PASS_PEAK, PASS_STORE, PASS_COMPARE };
-
-static double colour_pass(const spectrum_axes *a, const probe_grid *g, int mode, double scale, double *lab)
-{
-    int n = a->s.n, nx = g->n[0], ny = g->n[1];
-    double worst = 0.0;
-    for (int kz = 0; kz < g->nz; kz++) {
-#pragma omp parallel for schedule(dynamic, 1) reduction(max : worst)
+    for (int kz = 0; kz < g->nz && !r; kz++) {
+#pragma omp parallel for schedule(dynamic, 1)
         for (int j = 0; j < ny; j++) {
             double wy[ALF_MAX_WAVELENGTHS][3];
             for (int l = 0; l < n; l++) {
-                double iy = a->f[1][((size_t)l * g->nz + kz) * ny + j];
-                for (int c = 0; c < 3; c++) wy[l][c] = a->s.weight[l][c] * iy * scale;
+                double iy = f[1][((size_t)l * g->nz + kz) * ny + j];
+                for (int c = 0; c < 3; c++) wy[l][c] = s->weight[l][c] * iy;
             }
             for (int i = 0; i < nx; i++) {
-                double rgb[3] = { 0.0, 0.0, 0.0 }, q[3];
+                double *px = rgb + 3 * (((size_t)kz * ny + j) * nx + i);
+                px[0] = px[1] = px[2] = 0.0;
                 for (int l = 0; l < n; l++) {
-                    double ix = a->f[0][((size_t)l * g->nz + kz) * nx + i];
-                    for (int c = 0; c < 3; c++) rgb[c] += wy[l][c] * ix;
-                }
-                for (int c = 0; c < 3; c++) rgb[c] = fmax(rgb[c], 0.0);
-                size_t at = 3 * (((size_t)kz * ny + j) * nx + i);
-                if (mode == PASS_PEAK) {
-                    worst = fmax(worst, fmax(rgb[0], fmax(rgb[1], rgb[2])));
-                } else if (mode == PASS_STORE) {
-                    linear_srgb_to_lab(rgb, lab + at);
-                } else {
-                    linear_srgb_to_lab(rgb, q);
-                    double dl = q[0] - lab[at], da = q[1] - lab[at + 1], db = q[2] - lab[at + 2];
-                    worst = fmax(worst, sqrt(dl * dl + da * da + db * db));
+                    double ix = f[0][((size_t)l * g->nz + kz) * nx + i];
+                    for (int c = 0; c < 3; c++) px[c] += wy[l][c] * ix;
                 }
             }
         }
     }
-    return worst;
+    free(f[0]), free(f[1]);
+    return r;
 }
 
 /* Probes along one axis of the box: enough to put CHOOSE_PER_PERIOD on the
@@ -358,125 +460,55 @@ static alf_result check_choose_input(const alf_gather_desc *d, double lo_nm, dou
     return ALF_OK;
 }
 
+/* The grid, from the occluder's span at the shortest wavelength. */
+static alf_result grid_make(const alf_gather_desc *d, double lambda_min, probe_grid *g, int capped[2], alf_error *err)
+{
+    const alf_box *b = &d->receivers;
+    memset(g, 0, sizeof *g);
+    g->nz = b->hi[2] > b->lo[2] ? 3 : 1;
+    g->z[0] = b->lo[2], g->z[1] = 0.5 * (b->lo[2] + b->hi[2]), g->z[2] = b->hi[2];
+    for (int k = 0; k < 2; k++) {
+        alf_transformer *t;
+        alf_error e2;
+        alf_result r = alf_transformer_create(k ? &d->occ.y : &d->occ.x, lambda_min, &t, &e2);
+        if (r) return alf__fail(err, r, "spectrum choice: occluder %s axis: %s", k ? "y" : "x", e2.msg);
+        double span = alf_transformer_span(t);
+        alf_transformer_destroy(t);
+        double period = span > 0.0 ? lambda_min * b->lo[2] / span : INFINITY;
+        g->n[k] = probe_count(b->lo[k], b->hi[k], period, &capped[k]);
+        g->p[k] = malloc(sizeof *g->p[k] * (size_t)g->n[k]);
+        if (!g->p[k]) return alf__fail(err, ALF_ERR_ALLOC, "spectrum choice: out of memory");
+        for (int i = 0; i < g->n[k]; i++)
+            g->p[k][i] = g->n[k] > 1 ? b->lo[k] + (b->hi[k] - b->lo[k]) * i / (g->n[k] - 1) : b->lo[k];
+    }
+    return ALF_OK;
+}
+
 alf_result alf_spectrum_choose(const alf_gather_desc *d, double lo_nm, double hi_nm, double max_delta_e,
                                alf_spectrum_choice *out, alf_error *err)
 {
     alf_result r = check_choose_input(d, lo_nm, hi_nm, max_delta_e, out, err);
     if (r) return r;
-    double thr = max_delta_e > 0.0 ? max_delta_e : CHOOSE_DEFAULT_DE;
-
+    alf_spectrum ref;
     alf_error e2;
-    spectrum_axes ref = { .f = { NULL, NULL } };
-    if ((r = alf_spectrum_make(&ref.s, CHOOSE_REF, lo_nm, hi_nm, &e2)))
+    if ((r = alf_spectrum_make(&ref, CHOOSE_REF, lo_nm, hi_nm, &e2)))
         return alf__fail(err, r, "spectrum choice: reference: %s", e2.msg);
-
-    /* The grid, from the occluder's span at the shortest wavelength. */
-    probe_grid g = { .nz = d->receivers.hi[2] > d->receivers.lo[2] ? 3 : 1 };
-    int capped[2] = { 0, 0 };
-    const alf_box *b = &d->receivers;
-    g.z[0] = b->lo[2], g.z[1] = 0.5 * (b->lo[2] + b->hi[2]), g.z[2] = b->hi[2];
-    for (int k = 0; k < 2; k++) {
-        alf_transformer *t;
-        if ((r = alf_transformer_create(k ? &d->occ.y : &d->occ.x, ref.s.lambda[0], &t, &e2))) {
-            free(g.p[0]);
-            return alf__fail(err, r, "spectrum choice: occluder %s axis: %s", k ? "y" : "x", e2.msg);
+    probe_grid g;
+    int capped[2] = {0, 0};
+    if (!(r = grid_make(d, ref.lambda[0], &g, capped, err))) {
+        grid_user u = {d, &g};
+        alf_colour_probes p = {(size_t)g.nz * g.n[0] * g.n[1], grid_colours, &u};
+        alf_spectrum_choice c;
+        if (!(r = alf_spectrum_choose_probes(&p, lo_nm, hi_nm, max_delta_e, &c, err))) {
+            /* Probes coarser than the fringes miss the worst colours: Delta E low. */
+            size_t len = strlen(c.reason);
+            if ((capped[0] || capped[1]) && len < sizeof c.reason)
+                snprintf(c.reason + len, sizeof c.reason - len,
+                         "; probes capped at %d along %s: fringes under-resolved, Delta E may be low", CHOOSE_MAX_PROBES,
+                         capped[0] && capped[1] ? "X and Y" : capped[0] ? "X" : "Y");
+            *out = c;
         }
-        double span = alf_transformer_span(t);
-        alf_transformer_destroy(t);
-        double period = span > 0.0 ? ref.s.lambda[0] * b->lo[2] / span : INFINITY;
-        g.n[k] = probe_count(b->lo[k], b->hi[k], period, &capped[k]);
-        g.p[k] = malloc(sizeof *g.p[k] * (size_t)g.n[k]);
-        if (!g.p[k]) {
-            free(g.p[0]);
-            return alf__fail(err, ALF_ERR_ALLOC, "spectrum choice: out of memory");
-        }
-        for (int i = 0; i < g.n[k]; i++)
-            g.p[k][i] = g.n[k] > 1 ? b->lo[k] + (b->hi[k] - b->lo[k]) * i / (g.n[k] - 1) : b->lo[k];
     }
-    size_t nprobe = (size_t)g.nz * g.n[0] * g.n[1];
-    double *lab = malloc(sizeof *lab * 3 * nprobe);
-    alf_spectrum_choice c;
-    memset(&c, 0, sizeof c);
-    c.reference_n = CHOOSE_REF;
-    c.max_delta_e = thr;
-    c.probes = (int)nprobe;
-    c.delta_e_7 = NAN;
-    if (!lab) {
-        r = alf__fail(err, ALF_ERR_ALLOC, "spectrum choice: out of memory for %zu probes", nprobe);
-        goto done;
-    }
-
-    /* The reference's colours, scaled as auto exposure scales a frame: its
-     * brightest channel over the probes to 1. Every count gets that scale. */
-    if ((r = axes_eval(d, &g, &ref, err))) goto done;
-    double peak = colour_pass(&ref, &g, PASS_PEAK, 1.0, NULL);
-    double scale = peak > 0.0 ? 1.0 / peak : 1.0;
-    colour_pass(&ref, &g, PASS_STORE, scale, lab);
-
-    char skipped[64] = "";
-    for (int q = 0; q < CHOOSE_NCOUNTS; q++) {
-        spectrum_axes a = { .f = { NULL, NULL } };
-        if (alf_spectrum_make(&a.s, choose_counts[q], lo_nm, hi_nm, NULL)) {
-            /* too few wavelengths to balance white over this range */
-            size_t len = strlen(skipped);
-            snprintf(skipped + len, sizeof skipped - len, "%s%d", len ? ", " : "", choose_counts[q]);
-            continue;
-        }
-        if ((r = axes_eval(d, &g, &a, err))) goto done;
-        double de = colour_pass(&a, &g, PASS_COMPARE, scale, lab);
-        axes_free(&a);
-        c.tried[c.ntried] = choose_counts[q];
-        c.delta_e[c.ntried++] = de;
-        if (choose_counts[q] == 7) c.delta_e_7 = de;
-    }
-
-    c.n = CHOOSE_REF;
-    for (int q = 0; q < c.ntried; q++)
-        if (c.delta_e[q] <= thr) {
-            c.n = c.tried[q];
-            break;
-        }
-    int len;
-    if (c.n < CHOOSE_REF) {
-        int q = 0;
-        while (c.tried[q] != c.n) q++;
-        len = snprintf(c.reason, sizeof c.reason,
-                       "chose %d wavelengths: worst Delta E76 %.3g <= %.3g against %d over %d probes", c.n,
-                       c.delta_e[q], thr, CHOOSE_REF, c.probes);
-        if (q > 0)
-            len += snprintf(c.reason + len, sizeof c.reason - (size_t)len, "; %d gives %.3g", c.tried[q - 1],
-                            c.delta_e[q - 1]);
-    } else {
-        /* Nothing below the reference passes: is the reference itself
-         * converged? */
-        spectrum_axes chk = { .f = { NULL, NULL } };
-        double de = NAN;
-        if (!alf_spectrum_make(&chk.s, CHOOSE_CHECK, lo_nm, hi_nm, NULL)) {
-            if ((r = axes_eval(d, &g, &chk, err))) goto done;
-            colour_pass(&chk, &g, PASS_STORE, scale, lab);
-            axes_free(&chk);
-            /* lab now holds the check's colours */
-            de = colour_pass(&ref, &g, PASS_COMPARE, scale, lab);
-        }
-        len = snprintf(c.reason, sizeof c.reason,
-                       "chose %d wavelengths: no count below it reaches Delta E76 <= %.3g over %d probes "
-                       "(%d gives %.3g); %d against %d gives %.3g%s",
-                       CHOOSE_REF, thr, c.probes, c.ntried ? c.tried[c.ntried - 1] : 0,
-                       c.ntried ? c.delta_e[c.ntried - 1] : NAN, CHOOSE_REF, CHOOSE_CHECK, de,
-                       de <= thr ? "" : " (NOT CONVERGED: the receivers need more wavelengths than the cap)");
-    }
-    if (skipped[0] && len < (int)sizeof c.reason)
-        len += snprintf(c.reason + len, sizeof c.reason - (size_t)len, "; %s cannot be white-balanced over %g-%g nm",
-                        skipped, lo_nm, hi_nm);
-    /* Probes coarser than the fringes miss the worst colours: Delta E low. */
-    if ((capped[0] || capped[1]) && len < (int)sizeof c.reason)
-        snprintf(c.reason + len, sizeof c.reason - (size_t)len,
-                 "; probes capped at %d along %s: fringes under-resolved, Delta E may be low", CHOOSE_MAX_PROBES,
-                 capped[0] && capped[1] ? "X and Y" : capped[0] ? "X" : "Y");
-    *out = c;
-done:
-    axes_free(&ref);
-    free(lab);
     free(g.p[0]);
     free(g.p[1]);
     return r;

@@ -168,7 +168,7 @@ int main(int argc, char **argv)
     }
 
     alf_effect_info info;
-    alf_effect_query_info(e, &info);
+    alf_effect_get_info(e, &info);
     double peak = 0, sum = 0, rgb_peak = 0;
     for (size_t k = 0; k < np; k++) {
         peak = fmax(peak, irr[k * nl]);

@@ -91,10 +91,14 @@ extern "C" {
 
 /* ---------------------------------------------------------------- results */
 
+/* The first five codes equal alf_result's (alf.h), so an optics failure
+ * passes through the engine with its own code and message. */
 typedef enum eng_result {
     ENG_OK = 0,
-    ENG_ERR_PARAM,      /* a parameter out of range, NaN or infinite */
-    ENG_ERR_ALLOC,      /* out of memory, or a size larger than allowed */
+    ENG_ERR_PARAM,      /* a parameter out of range, NaN or infinite (ALF_ERR_PARAM) */
+    ENG_ERR_GEOMETRY,   /* e.g. a receiver behind the occluder (ALF_ERR_GEOMETRY) */
+    ENG_ERR_ALLOC,      /* out of memory, or a size larger than allowed (ALF_ERR_ALLOC) */
+    ENG_ERR_UNSUPPORTED,/* a combination the optics do not model (ALF_ERR_UNSUPPORTED) */
     ENG_ERR_IO,         /* a file could not be opened, read, written or renamed */
     ENG_ERR_PARSE       /* a malformed input file; msg names the file and line */
 } eng_result;

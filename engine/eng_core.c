@@ -3,6 +3,7 @@
 #define _POSIX_C_SOURCE 200809L
 #endif
 #include "eng_internal.h"
+#include "alf.h"
 
 #include <errno.h>
 #include <stdint.h>
@@ -12,15 +13,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+/* The codes the engine shares with alf/ read as alf/ says them. */
 const char *eng_result_str(eng_result r)
 {
-    switch (r) {
-    case ENG_OK: return "ok";
-    case ENG_ERR_PARAM: return "bad parameter";
-    case ENG_ERR_ALLOC: return "out of memory or too large";
-    case ENG_ERR_IO: return "input/output error";
-    case ENG_ERR_PARSE: return "malformed input file";
-    }
+    if (r >= ENG_OK && r <= ENG_ERR_UNSUPPORTED) return alf_result_str((alf_result)r);
+    if (r == ENG_ERR_IO) return "input/output error";
+    if (r == ENG_ERR_PARSE) return "malformed input file";
     return "unknown result";
 }
 

@@ -143,6 +143,27 @@ eng_result eng_scene_check(const eng_scene *s, eng_error *err);
  * (out->n is the scene's count, ntried 0). */
 eng_result eng_scene_plan_wavelengths(eng_scene *s, double max_delta_e, alf_spectrum_choice *out, eng_error *err);
 
+/* -------------------------------------------------------------- renderer
+ * What a frame keeps between renders: the meshes (made once, a wavy mesh
+ * moved in place, an OBJ file read once), the rasteriser and G-buffer, the
+ * shadow map, and the optics (alf_effect and kept gathers). A frame owns
+ * one, and so does an accumulator; a program that draws its own way (the
+ * bench) may make one to get a scene's G-buffer. One thread at a time. */
+typedef struct eng_renderer eng_renderer;
+
+eng_result eng_renderer_create(eng_renderer **out, eng_error *err);
+void eng_renderer_destroy(eng_renderer *r);
+/* The G-buffer of scene s at its render size, tile and time: meshes made
+ * or moved as the scene says, then rasterised. *gb is borrowed until the
+ * next call or destroy. */
+eng_result eng_renderer_gbuffer(eng_renderer *r, const eng_scene *s, const eng_gbuffer **gb, eng_error *err);
+/* The meshes of the last G-buffer (borrowed likewise). */
+const eng_mesh *const *eng_renderer_meshes(const eng_renderer *r, int *n);
+/* Direct light reaching a surface point with normal n (need not be unit):
+ * the scene's ambient plus each diffuse point light's power n.l / r^2.
+ * Pure, thread-safe. */
+void eng_shade_direct(const eng_scene *s, const double p[3], const double n[3], double e[3]);
+
 /* ----------------------------------------------------------------- frames */
 
 typedef struct eng_frame {
@@ -160,7 +181,7 @@ typedef struct eng_frame {
     alf_box receivers;      /* the box the gathers were planned for (occluder frame) */
     int gathers_reused;     /* of this render's gathers, how many the frame kept from its last */
     int gathers_planned;    /* and how many it planned afresh */
-    struct eng_frame_cache *cache;  /* private: what the last render planned (see eng_frame_render) */
+    struct eng_renderer *renderer;  /* what the frame keeps between renders (see eng_frame_render) */
 } eng_frame;
 
 eng_result eng_frame_create(int w, int h, int nl, eng_frame **out, eng_error *err);

@@ -235,7 +235,7 @@ static void versus_gather(alf_method m, int n)
     double *p = screen(n, 400 * MM, 1.0), lam = 550 * NM;
     plan(e, p, np);
     alf_effect_info info;
-    alf_effect_query_info(e, &info);
+    alf_effect_get_info(e, &info);
     size_t lit = 0;
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (size_t k = 0; k < np; k++)
@@ -251,6 +251,8 @@ static void versus_gather(alf_method m, int n)
 
     alf_gather_desc gd = {0};
     gd.occ = d.occ, gd.src = d.src, gd.lambda = lam, gd.method = m, gd.receivers = info.box;
+    gd.theta_max[0] = info.theta_max[0], gd.theta_max[1] = info.theta_max[1];
+    gd.receiver_count = info.receiver_count;
     alf_gather *g;
     alf_error err;
     if (alf_gather_create(&gd, &g, &err)) {
@@ -419,12 +421,12 @@ static void nonfinite(void)
     double bad[5][3] = {{NAN, 0, 1}, {0, INFINITY, 1}, {0, 0, -INFINITY}, {0, 0, -1}, {0, 0, 0}};
     plan(e, &bad[0][0], 5);
     alf_effect_info info;
-    alf_effect_query_info(e, &info);
+    alf_effect_get_info(e, &info);
     check_true("plan from NaN, inf and upstream points only: dark", info.planned && info.dark && info.plan_lit == 0 &&
                info.plan_points == 5 && !alf_effect_gather(e, 0), "planned, dark, 0 of 5 lit, no gather");
     double pts[6][3] = {{0, 0, 1}, {NAN, 0, 1}, {0, 0, -0.5}, {1e-4, 0, 1.2}, {0, NAN, NAN}, {0, 0, 0}};
     plan(e, &pts[0][0], 6);
-    alf_effect_query_info(e, &info);
+    alf_effect_get_info(e, &info);
     check_near("plan of 6 points, 2 finite and downstream: lit", (double)info.plan_lit, 2, 0);
     float irr[12];
     alf_error err;
@@ -453,7 +455,7 @@ static void keep_plan(void)
     for (size_t k = 0; k < np; k++) p[3 * k + 2] += 0.2 * MM; /* 0.02% of the distance */
     plan(e, p, np);
     alf_effect_info info;
-    alf_effect_query_info(e, &info);
+    alf_effect_get_info(e, &info);
     plan(f, p, np);
     float *a = malloc(sizeof *a * np), *b = malloc(sizeof *b * np);
     alf_effect_shade(e, p, NULL, np, a, NULL);
@@ -462,7 +464,7 @@ static void keep_plan(void)
                info.kept == 1 && !memcmp(a, b, sizeof *a * np), info.kept ? "kept" : "replanned");
     for (size_t k = 0; k < np; k++) p[3 * k + 2] += 100 * MM;
     plan(e, p, np);
-    alf_effect_query_info(e, &info);
+    alf_effect_get_info(e, &info);
     alf_effect_destroy(f);
     f = make(&d);
     plan(f, p, np);
@@ -488,7 +490,7 @@ static void beam_edges(void)
                         {0.01 * Z - hx - sp * Z - 1e-6, 0, Z}};
     plan(e, &pts[0][0], 4);
     alf_effect_info info;
-    alf_effect_query_info(e, &info);
+    alf_effect_get_info(e, &info);
     double ilo[3] = {pts[2][0], 0, Z}, ihi[3] = {pts[0][0], 0, Z};
     check_true("oblique plane wave: points just inside both edges lit, outside not", info.plan_lit == 2, "2 of 4");
     settled("oblique plane wave: box = the inner two's, settled", ilo, ihi, &info.box);
@@ -500,14 +502,14 @@ static void beam_edges(void)
     edge = hx * (1 + Z / 0.5) + sp * Z;
     double q[2][3] = {{edge - 1e-6, 0, Z}, {edge + 1e-6, 0, Z}};
     plan(e, &q[0][0], 2);
-    alf_effect_query_info(e, &info);
+    alf_effect_get_info(e, &info);
     check_true("point source 0.5 m before: beam grows by 1 + Z/zs", info.plan_lit == 1, "inside lit, outside not");
 
     /* A world box is clipped to the beam: X to +-(hx (1 + Z/zs) + sp Z) at its far end. */
     alf_box wb = {{-1, -1, 0.5}, {1, 1, 1.0}};
     alf_error err;
     alf_result r = alf_effect_plan_box(e, &wb, &err);
-    alf_effect_query_info(e, &info);
+    alf_effect_get_info(e, &info);
     double want = hx * 3 + sp * 1.0;
     check_true("plan_box: ALF_OK, not dark", r == ALF_OK && !info.dark && info.plan_points == 0, r ? err.msg : "ok");
     check_near("plan_box clipped to the beam: X hi (m)", info.box.hi[0], want, 1e-15);
@@ -515,7 +517,7 @@ static void beam_edges(void)
     check_near("plan_box: Z lo kept (m)", info.box.lo[2], 0.5, 1e-15);
     alf_box off = {{3, 3, 0.5}, {4, 4, 1.0}};
     alf_effect_plan_box(e, &off, NULL);
-    alf_effect_query_info(e, &info);
+    alf_effect_get_info(e, &info);
     float v = 1;
     alf_effect_shade(e, q[0], NULL, 1, &v, NULL);
     check_true("plan_box outside the beam: dark, shades 0", info.dark && v == 0.0f, "dark");
@@ -526,7 +528,7 @@ static void beam_edges(void)
     d.has_receivers = 1, d.shade_all = 1;
     d.receivers = (alf_box){{-0.3, -0.3, 1}, {0.3, 0.3, 1}};
     e = make(&d);
-    alf_effect_query_info(e, &info);
+    alf_effect_get_info(e, &info);
     double far[3] = {0.29, 0.29, 1};
     alf_effect_shade(e, far, NULL, 1, &v, NULL);
     check_true("has_receivers + shade_all: planned at create, far point gathered",
@@ -612,7 +614,7 @@ static void bad_input(void)
     double near[6] = {0, 0, 1, 0, 0, 1e-9};
     alf_result r = alf_effect_plan(ok, near, 2, &err);
     alf_effect_info info;
-    alf_effect_query_info(ok, &info);
+    alf_effect_get_info(ok, &info);
     out[0] = -1;
     alf_effect_shade(ok, p, NULL, 1, out, NULL);
     char what[400];

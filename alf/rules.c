@@ -1,0 +1,201 @@
+/* rules.c - optical rules shared by the engine, the plugin and the bench:
+ * the source in the occluder frame, fringe frequency, Fraunhofer distance,
+ * a lens's edge response, and the set of kept gathers. */
+#include "internal.h"
+#include <omp.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* The far zone for a renderer's purposes: Fresnel number (W/2)^2/(lambda Z)
+ * = 1/400 leaves the Fresnel phase across the opening under 0.8 percent of a
+ * cycle. */
+#define FRAUNHOFER_FACTOR 100.0
+/* Edge response: the LSF's line reaches 40 first zeros past the sensor's
+ * edge and at least 80 from the axis (sinc^2 tails hold 1/(pi^2 k) of the
+ * energy beyond the k-th zero), sampled at 8 points per zero spacing. */
+#define EDGE_MARGIN_ZEROS 40.0
+#define EDGE_MIN_ZEROS 80.0
+#define EDGE_STEPS_PER_ZERO 8.0
+
+static double dot3(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+alf_result alf_source_local_make(const alf_occluder *occ, const alf_source *src, alf_source_local *dest,
+                                 alf_error *err)
+{
+    if (!occ || !src || !dest)
+        return alf__fail(err, ALF_ERR_PARAM, "source frame: %s is NULL", !occ ? "occ" : !src ? "src" : "dest");
+    double u[3], v[3], n[3];
+    alf_result r = alf_occluder_frame(occ, u, v, n, err);
+    if (r) return r;
+    memset(dest, 0, sizeof *dest);
+    if (src->kind == ALF_SOURCE_PLANE) {
+        for (int i = 0; i < 3; i++)
+            if ((r = alf__finite(err, "source direction", src->dir[i]))) return r;
+        double dz = dot3(src->dir, n);
+        if (!(dz > 0.0))
+            return alf__fail(err, ALF_ERR_GEOMETRY,
+                             "plane wave direction (%g, %g, %g) does not travel through the occluder (n . dir = %g <= 0)",
+                             src->dir[0], src->dir[1], src->dir[2], dz);
+        dest->th0[0] = dot3(src->dir, u) / dz;
+        dest->th0[1] = dot3(src->dir, v) / dz;
+        return ALF_OK;
+    }
+    if (src->kind != ALF_SOURCE_POINT) return alf__fail(err, ALF_ERR_PARAM, "source kind = %d is unknown", (int)src->kind);
+    for (int i = 0; i < 3; i++)
+        if ((r = alf__finite(err, "source position", src->pos[i]))) return r;
+    double d[3] = {src->pos[0] - occ->origin[0], src->pos[1] - occ->origin[1], src->pos[2] - occ->origin[2]};
+    double z = dot3(d, n);
+    if (!(z < 0.0))
+        return alf__fail(err, ALF_ERR_GEOMETRY, "point source is not in front of the occluder (its Z = %g m must be < 0)",
+                         z);
+    dest->point = 1;
+    dest->zs = -z;
+    dest->xs[0] = dot3(d, u);
+    dest->xs[1] = dot3(d, v);
+    /* the ray from the source through the occluder's origin */
+    dest->th0[0] = -dest->xs[0] / dest->zs;
+    dest->th0[1] = -dest->xs[1] / dest->zs;
+    return ALF_OK;
+}
+
+double alf_fringe_frequency(double span, double lambda, double Z) { return span / (lambda * Z); }
+
+double alf_fraunhofer_distance(double width, double lambda) { return FRAUNHOFER_FACTOR * width * width / lambda; }
+
+/* ------------------------------------------------------------ edge response */
+
+alf_result alf_edge_desc(const alf_occluder *occ, const alf_source *src, double lambda, double Z, double sensor_width,
+                         int samples, double tol, alf_gather_desc *dest, alf_error *err)
+{
+    alf_result r;
+    if (!occ || !src || !dest)
+        return alf__fail(err, ALF_ERR_PARAM, "edge response: %s is NULL", !occ ? "occ" : !src ? "src" : "dest");
+    if ((r = alf__positive(err, "edge response: wavelength", lambda)) ||
+        (r = alf__positive(err, "edge response: sensor distance", Z)) ||
+        (r = alf__positive(err, "edge response: sensor width", sensor_width)) ||
+        (r = alf__positive(err, "edge response: aperture occ.x.width", occ->x.width)))
+        return r;
+    double a = occ->x.width, z0 = lambda * Z / a;
+    double R = fmax(0.5 * sensor_width + EDGE_MARGIN_ZEROS * z0, EDGE_MIN_ZEROS * z0), h = z0 / EDGE_STEPS_PER_ZERO;
+    memset(dest, 0, sizeof *dest); /* a key for alf_gather_set: padding too */
+    memcpy(&dest->occ, occ, sizeof dest->occ);
+    dest->occ.y.kind = ALF_TX_OPEN;
+    memcpy(&dest->src, src, sizeof dest->src);
+    dest->lambda = lambda;
+    dest->method = ALF_METHOD_SEPARABLE;
+    dest->samples = samples;
+    dest->tol = tol;
+    dest->receivers.lo[0] = -R, dest->receivers.hi[0] = R;
+    dest->receivers.lo[2] = dest->receivers.hi[2] = Z;
+    dest->receiver_count = (long)ceil(2 * R / h) + 1; /* the line spread function's points */
+    return ALF_OK;
+}
+
+alf_result alf_edge_response(const alf_gather_desc *d, const alf_gather *g, double sensor_width, int w, double *row,
+                             alf_error *err)
+{
+    if (!d || !g || !row) return alf__fail(err, ALF_ERR_PARAM, "edge response: %s is NULL", !d ? "d" : !g ? "g" : "row");
+    if (w < 1) return alf__fail(err, ALF_ERR_PARAM, "edge response: w = %d columns must be >= 1", w);
+    double Z = d->receivers.lo[2], R = d->receivers.hi[0], z0 = d->lambda * Z / d->occ.x.width;
+    double h = z0 / EDGE_STEPS_PER_ZERO;
+    int n = (int)ceil(2 * R / h) + 1;
+    double *cum = malloc(sizeof *cum * (size_t)n), *lsf = malloc(sizeof *lsf * (size_t)n);
+    if (!cum || !lsf) {
+        free(cum), free(lsf);
+        return alf__fail(err, ALF_ERR_ALLOC, "edge response: out of memory for %d points", n);
+    }
+#pragma omp parallel for schedule(static)
+    for (int i = 0; i < n; i++) lsf[i] = alf_gather_axis(g, 0, -R + i * h, Z);
+    cum[0] = 0;
+    for (int i = 1; i < n; i++) cum[i] = cum[i - 1] + 0.5 * h * (lsf[i - 1] + lsf[i]);
+    for (int i = 0; i < w; i++) {
+        double X = -0.5 * sensor_width + (i + 0.5) * sensor_width / w, u = (X + R) / h;
+        int k = (int)floor(u);
+        double e = k < 0 ? 0 : k >= n - 1 ? cum[n - 1] : cum[k] + (u - k) * (cum[k + 1] - cum[k]);
+        row[i] = e / cum[n - 1];
+    }
+    free(cum), free(lsf);
+    return ALF_OK;
+}
+
+/* ------------------------------------------------------------ kept gathers */
+
+typedef struct kept {
+    alf_gather_desc d;
+    alf_gather *g;
+} kept;
+
+struct alf_gather_set {
+    int n;
+    kept k[ALF_GATHER_SET_MAX];
+};
+
+alf_result alf_gather_set_create(alf_gather_set **out, alf_error *err)
+{
+    if (!out) return alf__fail(err, ALF_ERR_PARAM, "gather set: out is NULL");
+    *out = calloc(1, sizeof **out);
+    return *out ? ALF_OK : alf__fail(err, ALF_ERR_ALLOC, "gather set: out of memory");
+}
+
+void alf_gather_set_clear(alf_gather_set *s)
+{
+    if (!s) return;
+    for (int i = 0; i < s->n; i++) alf_gather_destroy(s->k[i].g);
+    s->n = 0;
+}
+
+void alf_gather_set_destroy(alf_gather_set *s)
+{
+    alf_gather_set_clear(s);
+    free(s);
+}
+
+alf_result alf_gather_set_update(alf_gather_set *s, const alf_gather_desc *descs, int n, int *kept_out,
+                                 int *planned_out, alf_error *err)
+{
+    if (!s || (n > 0 && !descs))
+        return alf__fail(err, ALF_ERR_PARAM, "gather set update: %s is NULL", !s ? "the set" : "descs");
+    if (n < 0 || n > ALF_GATHER_SET_MAX)
+        return alf__fail(err, ALF_ERR_PARAM, "gather set update: n = %d is outside [0, %d]", n, ALF_GATHER_SET_MAX);
+    kept next[ALF_GATHER_SET_MAX];
+    int taken[ALF_GATHER_SET_MAX] = {0}, nk = 0, np = 0;
+    for (int i = 0; i < n; i++) {
+        next[i].d = descs[i];
+        next[i].g = NULL;
+        for (int j = 0; j < s->n; j++)
+            if (!taken[j] && !memcmp(&s->k[j].d, &descs[i], sizeof descs[i])) {
+                taken[j] = 1;
+                next[i].g = s->k[j].g;
+                nk++;
+                break;
+            }
+        if (next[i].g) continue;
+        alf_error ge;
+        alf_result r = alf_gather_create(&descs[i], &next[i].g, &ge);
+        if (r) {
+            alf__fail(err, r, "gather %d (%.1f nm): %s", i, descs[i].lambda * 1e9, ge.msg);
+            /* keep what the set had: drop only what this update made */
+            for (int q = 0; q <= i; q++) {
+                int own = 1;
+                for (int j = 0; j < s->n; j++) own &= next[q].g != s->k[j].g;
+                if (own) alf_gather_destroy(next[q].g);
+            }
+            return r;
+        }
+        np++;
+    }
+    for (int j = 0; j < s->n; j++)
+        if (!taken[j]) alf_gather_destroy(s->k[j].g);
+    memcpy(s->k, next, sizeof *next * (size_t)n);
+    s->n = n;
+    if (kept_out) *kept_out = nk;
+    if (planned_out) *planned_out = np;
+    return ALF_OK;
+}
+
+const alf_gather *alf_gather_set_get(const alf_gather_set *s, int i)
+{
+    return s && i >= 0 && i < s->n ? s->k[i].g : NULL;
+}
+
+int alf_gather_set_count(const alf_gather_set *s) { return s ? s->n : 0; }
