@@ -56,7 +56,7 @@ $(B)/libeng.a: $(ENG_OBJ)
 
 $(B)/alf-probe: $(B)/obj/demos/alf-probe.o $(B)/libalf.a
 	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@
-$(B)/alf-render: $(B)/obj/demos/alf-render.o $(B)/libeng.a $(B)/libalf.a
+$(B)/alf-render: $(B)/obj/demos/alf-render.o $(B)/obj/demos/cli.o $(B)/libeng.a $(B)/libalf.a
 	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@
 $(B)/alf-bench: $(B)/obj/demos/alf-bench.o $(B)/libeng.a $(B)/libalf.a
 	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@

@@ -1,13 +1,15 @@
 /* alf-render - headless frame dumps of the built-in scenes or a scene file.
  * Everything on the command line is checked before any rendering starts, and
  * an output file is either complete or absent. */
+#include "cli.h"
 #include "eng_scene.h"
-#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+
+static const char prog[] = "alf-render";
 
 static void usage(FILE *f)
 {
@@ -36,48 +38,10 @@ static void usage(FILE *f)
           "  --exposure E            linear multiplier (default: auto, peak to white)\n"
           "  --tonemap exposure|log  log: the paper's log intensity\n"
           "  --log-range D           decades shown by the log tone map (default 4)\n"
-          "Scene overrides (built-in scenes):\n"
-          "  --slit-width MM --separation MM   young, wavy (two slits along x)\n"
-          "  --distance MM           young, aperture, wavy: occluder to screen\n"
-          "  --wavelength NM         monochrome wavelength\n"
-          "  --white                 white light over 380-780 nm; the planner picks the count\n"
-          "                          (colour test against 31 wavelengths, dE <= 2.3)\n"
-          "  --wavelengths N         fix the count for white light (2..64)\n"
-          "  --screen MM             young, aperture: side of the square screen; lens: sensor width\n"
-          "  --width MM              aperture, box: aperture width\n"
-          "  --fnumber N             lens (f = 18 mm)\n"
-          "  --pitch MM --duty D     fabric: grating pitch and duty cycle\n"
-          "  --light POLAR,AZIMUTH   box: the distant source's direction\n"
-          "  --time S                wavy: animation time\n"
-          "Exit status: 0 on success, 2 on bad flags or a bad scene file (no file written).\n",
+          "Scene overrides (built-in scenes):\n",
           f);
-}
-
-static int bad(const char *fmt, const char *a)
-{
-    fputs("alf-render: ", stderr);
-    fprintf(stderr, fmt, a);
-    fputs("\n", stderr);
-    return 2;
-}
-
-static int num(const char *flag, const char *s, double lo, double hi, double *out)
-{
-    char *end;
-    errno = 0;
-    double v = s ? strtod(s, &end) : NAN;
-    if (!s || errno || end == s || *end || !isfinite(v) || v < lo || v > hi) {
-        fprintf(stderr, "alf-render: %s needs a number in [%g, %g], got '%s'\n", flag, lo, hi, s ? s : "(nothing)");
-        return 0;
-    }
-    *out = v;
-    return 1;
-}
-
-static int ends_with(const char *s, const char *suf)
-{
-    size_t n = strlen(s), m = strlen(suf);
-    return n >= m && !strcmp(s + n - m, suf);
+    cli_override_help(f);
+    fputs("Exit status: 0 on success, 2 on bad flags or a bad scene file (no file written).\n", f);
 }
 
 /* A pattern must hold exactly one integer conversion. */
@@ -138,139 +102,134 @@ static void explain_frame(const eng_scene *s, const alf_spectrum_choice *wl, con
         printf("  filtering: none needed, every lit pixel resolves its fringes (4 pixels per period or more)\n");
 }
 
-int main(int argc, char **argv)
-{
-    const char *scene_arg = NULL, *out = NULL, *pfm = NULL, *pattern = NULL;
-    int w = 0, h = 0, frames = 1, method = -1, samples = -1, explain = 0, tonemap = -1, scene_flags = 0, levels = -1;
-    double exposure = -1, tol = -1, log_range = -1;
+typedef struct options {
+    const char *scene, *out, *pfm, *pattern;
+    int w, h, frames, method, samples, explain, tonemap, scene_flags, levels;
+    double exposure, tol, log_range;
     eng_scene_overrides ov;
-    eng_scene_overrides_init(&ov);
+} options;
 
+/* A flag of alf-render's own that takes a value: 1, or 0 after a message. */
+static int parse_flag(options *o, const char *f, const char *v)
+{
+    long n;
+    double x;
+    if (!strcmp(f, "-o") || !strcmp(f, "--output")) o->out = v;
+    else if (!strcmp(f, "--pfm")) o->pfm = v;
+    else if (!strcmp(f, "--out-pattern")) o->pattern = v;
+    else if (!strcmp(f, "--res")) return cli_res(prog, v, ENG_MAX_DIM, &o->w, &o->h);
+    else if (!strcmp(f, "--frames")) {
+        if (!cli_whole(prog, f, v, 1, 100000, &n)) return 0;
+        o->frames = (int)n;
+    } else if (!strcmp(f, "--method")) return cli_method(prog, v, &o->method);
+    else if (!strcmp(f, "--samples")) {
+        if (!strcmp(v, "auto")) o->samples = 0;
+        else if (!cli_num(prog, f, v, 1, 1e7, &x)) return 0;
+        else if (x != floor(x)) return !cli_fail(prog, "--samples must be auto or a whole number, got '%s'", v);
+        else o->samples = (int)x;
+    } else if (!strcmp(f, "--levels")) {
+        if (!cli_whole(prog, f, v, 1, 8, &n)) return 0;
+        o->levels = (int)n;
+    } else if (!strcmp(f, "--tol")) return cli_num(prog, f, v, 1e-12, 0.5, &o->tol);
+    else if (!strcmp(f, "--exposure")) return cli_num(prog, f, v, 1e-30, 1e30, &o->exposure);
+    else if (!strcmp(f, "--tonemap")) {
+        if (!strcmp(v, "exposure")) o->tonemap = ENG_TONE_EXPOSURE;
+        else if (!strcmp(v, "log")) o->tonemap = ENG_TONE_LOG;
+        else return !cli_fail(prog, "--tonemap must be exposure or log, got '%s'", v);
+    } else if (!strcmp(f, "--log-range")) return cli_num(prog, f, v, 0.1, 20, &o->log_range);
+    else return !cli_fail(prog, "unknown flag '%s' (see --help)", f);
+    return 1;
+}
+
+/* The flags that only make sense together: -1 if they do, else 2. */
+static int check_args(const options *o)
+{
+    if (!o->scene) return cli_fail(prog, "no scene given (%s)", "young, aperture, box, wavy, lens, fabric or FILE.json");
+    if (o->frames > 1 && !o->pattern) return cli_fail(prog, "--frames N > 1 needs --out-pattern 'f%%04d.png'");
+    if (o->frames == 1 && !o->out && !o->pattern) return cli_fail(prog, "no output: give -o out.png");
+    if (o->pattern && !pattern_ok(o->pattern))
+        return cli_fail(prog, "--out-pattern '%s' must hold exactly one %%d conversion", o->pattern);
+    if (o->out && !cli_ends_with(o->out, ".png")) return cli_fail(prog, "-o '%s' must name a .png file", o->out);
+    if (o->pfm && !cli_ends_with(o->pfm, ".pfm")) return cli_fail(prog, "--pfm '%s' must name a .pfm file", o->pfm);
+    if (o->pfm && o->frames > 1) return cli_fail(prog, "--pfm writes one frame; use it without --frames (got --frames)");
+    return -1;
+}
+
+/* Reads the command line into *o: -1 when main goes on, else the exit
+ * status (0 after --help, 2 after a message). */
+static int parse_args(int argc, char **argv, options *o)
+{
     for (int i = 1; i < argc; i++) {
         const char *f = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        double x;
         if (!strcmp(f, "--help") || !strcmp(f, "-h")) {
             usage(stdout);
             return 0;
         }
         if (f[0] != '-') {
-            if (scene_arg) return bad("more than one scene given ('%s')", f);
-            scene_arg = f;
+            if (o->scene) return cli_fail(prog, "more than one scene given ('%s')", f);
+            o->scene = f;
             continue;
         }
-        if (!strcmp(f, "--white")) {
-            ov.white = 1, scene_flags = 1;
+        int used = cli_override_parse(prog, f, v, &o->ov);
+        if (used < 0) return 2;
+        if (used) {
+            o->scene_flags = 1;
+            i += used - 1;
             continue;
         }
         if (!strcmp(f, "--explain")) {
-            explain = 1;
+            o->explain = 1;
             continue;
         }
-        if (!v) return bad("%s needs a value", f);
+        if (!v) return cli_fail(prog, "%s needs a value", f);
         i++;
-        if (!strcmp(f, "-o") || !strcmp(f, "--output")) out = v;
-        else if (!strcmp(f, "--pfm")) pfm = v;
-        else if (!strcmp(f, "--out-pattern")) pattern = v;
-        else if (!strcmp(f, "--res")) {
-            char extra;
-            if (sscanf(v, "%dx%d%c", &w, &h, &extra) != 2 || w < 1 || h < 1 || w > ENG_MAX_DIM || h > ENG_MAX_DIM)
-                return bad("--res must be WxH with each side in 1..16384, got '%s'", v);
-        } else if (!strcmp(f, "--frames")) {
-            if (!num(f, v, 1, 100000, &x)) return 2;
-            if (x != floor(x)) return bad("--frames must be a whole number, got '%s'", v);
-            frames = (int)x;
-        } else if (!strcmp(f, "--method")) {
-            if ((method = alf_method_parse(v)) < 0) return bad("--method must be brute, separable or table, got '%s'", v);
-        } else if (!strcmp(f, "--samples")) {
-            if (!strcmp(v, "auto")) samples = 0;
-            else if (!num(f, v, 1, 1e7, &x)) return 2;
-            else if (x != floor(x)) return bad("--samples must be auto or a whole number, got '%s'", v);
-            else samples = (int)x;
-        } else if (!strcmp(f, "--levels")) {
-            if (!num(f, v, 1, 8, &x)) return 2;
-            if (x != floor(x)) return bad("--levels must be a whole number in 1..8, got '%s'", v);
-            levels = (int)x;
-        } else if (!strcmp(f, "--tol")) {
-            if (!num(f, v, 1e-12, 0.5, &tol)) return 2;
-        } else if (!strcmp(f, "--exposure")) {
-            if (!num(f, v, 1e-30, 1e30, &exposure)) return 2;
-        } else if (!strcmp(f, "--tonemap")) {
-            if (!strcmp(v, "exposure")) tonemap = ENG_TONE_EXPOSURE;
-            else if (!strcmp(v, "log")) tonemap = ENG_TONE_LOG;
-            else return bad("--tonemap must be exposure or log, got '%s'", v);
-        } else if (!strcmp(f, "--log-range")) {
-            if (!num(f, v, 0.1, 20, &log_range)) return 2;
-        } else {
-            scene_flags = 1;
-            if (!strcmp(f, "--slit-width")) { if (!num(f, v, 1e-6, 1e3, &ov.slit_width_mm)) return 2; }
-            else if (!strcmp(f, "--separation")) { if (!num(f, v, 1e-6, 1e3, &ov.separation_mm)) return 2; }
-            else if (!strcmp(f, "--distance")) { if (!num(f, v, 1e-3, 1e8, &ov.distance_mm)) return 2; }
-            else if (!strcmp(f, "--wavelength")) { if (!num(f, v, 100, 3000, &ov.wavelength_nm)) return 2; }
-            else if (!strcmp(f, "--screen")) { if (!num(f, v, 1e-6, 1e6, &ov.screen_mm)) return 2; }
-            else if (!strcmp(f, "--width")) { if (!num(f, v, 1e-6, 1e3, &ov.width_mm)) return 2; }
-            else if (!strcmp(f, "--fnumber")) { if (!num(f, v, 0.5, 1000, &ov.fnumber)) return 2; }
-            else if (!strcmp(f, "--pitch")) { if (!num(f, v, 1e-5, 100, &ov.pitch_mm)) return 2; }
-            else if (!strcmp(f, "--duty")) {
-                if (!num(f, v, 0, 1, &ov.duty)) return 2;
-                if (ov.duty <= 0) return bad("--duty must be in (0, 1], got '%s'", v);
-            } else if (!strcmp(f, "--time")) {
-                if (!num(f, v, -1e6, 1e6, &ov.time)) return 2;
-                ov.have_time = 1;
-            } else if (!strcmp(f, "--wavelengths")) {
-                if (!num(f, v, 2, ALF_MAX_WAVELENGTHS, &x)) return 2;
-                if (x != floor(x)) return bad("--wavelengths must be a whole number in 2..64, got '%s'", v);
-                ov.wavelengths = (int)x;
-            } else if (!strcmp(f, "--light")) {
-                char extra;
-                if (sscanf(v, "%lf,%lf%c", &ov.light_deg[0], &ov.light_deg[1], &extra) != 2 ||
-                    !isfinite(ov.light_deg[0]) || !isfinite(ov.light_deg[1]) || fabs(ov.light_deg[0]) >= 80)
-                    return bad("--light must be POLAR,AZIMUTH in degrees with |POLAR| < 80, got '%s'", v);
-                ov.have_light = 1;
-            } else {
-                return bad("unknown flag '%s' (see --help)", f);
-            }
-        }
+        if (!parse_flag(o, f, v)) return 2;
     }
-    if (!scene_arg) return bad("no scene given (%s)", "young, aperture, box, wavy, lens, fabric or FILE.json");
-    if (frames > 1 && !pattern) return bad("--frames %s needs --out-pattern 'f%%04d.png'", "N > 1");
-    if (frames == 1 && !out && !pattern) return bad("no output: give -o out.png%s", "");
-    if (pattern && !pattern_ok(pattern)) return bad("--out-pattern '%s' must hold exactly one %%d conversion", pattern);
-    if (out && !ends_with(out, ".png")) return bad("-o '%s' must name a .png file", out);
-    if (pfm && !ends_with(pfm, ".pfm")) return bad("--pfm '%s' must name a .pfm file", pfm);
-    if (pfm && frames > 1) return bad("--pfm writes one frame; use it without --frames (got %s)", "--frames");
+    return check_args(o);
+}
+
+/* The scene with the command line's changes, checked: 0, or 2 after a message. */
+static int scene_build(const options *o, eng_scene *s)
+{
+    eng_error e;
+    eng_result r;
+    if (cli_ends_with(o->scene, ".json")) {
+        if (o->scene_flags)
+            return cli_fail(prog, "scene overrides go with built-in scenes; edit the file '%s' instead", o->scene);
+        r = eng_scene_load(o->scene, s, &e);
+    } else {
+        r = eng_scene_builtin(o->scene, &o->ov, s, &e);
+    }
+    if (r) return cli_fail(prog, "%s", e.msg);
+    if (o->w) s->render.w = o->w, s->render.h = o->h;
+    if (o->method >= 0) s->render.method = (alf_method)o->method;
+    if (o->samples >= 0) s->render.samples = o->samples;
+    if (o->tol > 0) s->render.tol = o->tol;
+    if (o->levels > 0) s->render.levels = o->levels;
+    if (o->exposure > 0) s->render.exposure = o->exposure;
+    if (o->tonemap >= 0) s->render.tonemap = (eng_tonemap)o->tonemap;
+    if (o->log_range > 0) s->render.log_range = o->log_range;
+    if (eng_scene_check(s, &e)) return cli_fail(prog, "%s", e.msg);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    options o = {.frames = 1, .method = -1, .samples = -1, .tonemap = -1, .levels = -1,
+                 .exposure = -1, .tol = -1, .log_range = -1};
+    eng_scene_overrides_init(&o.ov);
+    int rc = parse_args(argc, argv, &o);
+    if (rc >= 0) return rc;
+    const char *out = o.out, *pfm = o.pfm, *pattern = o.pattern;
+    int frames = o.frames;
 
     eng_scene s;
     eng_error e;
-    eng_result r;
-    if (ends_with(scene_arg, ".json")) {
-        if (scene_flags) return bad("scene overrides go with built-in scenes; edit the file '%s' instead", scene_arg);
-        r = eng_scene_load(scene_arg, &s, &e);
-    } else {
-        r = eng_scene_builtin(scene_arg, &ov, &s, &e);
-    }
-    if (r) {
-        fprintf(stderr, "alf-render: %s\n", e.msg);
-        return 2;
-    }
-    if (w) s.render.w = w, s.render.h = h;
-    if (method >= 0) s.render.method = (alf_method)method;
-    if (samples >= 0) s.render.samples = samples;
-    if (tol > 0) s.render.tol = tol;
-    if (levels > 0) s.render.levels = levels;
-    if (exposure > 0) s.render.exposure = exposure;
-    if (tonemap >= 0) s.render.tonemap = (eng_tonemap)tonemap;
-    if (log_range > 0) s.render.log_range = log_range;
-    if ((r = eng_scene_check(&s, &e))) {
-        fprintf(stderr, "alf-render: %s\n", e.msg);
-        return 2;
-    }
+    if (scene_build(&o, &s)) return 2;
 
     /* White light without a count: the planner's colour test picks it. */
     alf_spectrum_choice wl;
-    if ((r = eng_scene_plan_wavelengths(&s, 0, &wl, &e))) {
-        fprintf(stderr, "alf-render: %s\n", e.msg);
-        return 2;
-    }
+    if (eng_scene_plan_wavelengths(&s, 0, &wl, &e)) return cli_fail(prog, "%s", e.msg);
 
     eng_frame *fr;
     if (eng_frame_create(s.render.w, s.render.h, s.spectrum.n, &fr, &e)) {
@@ -306,7 +265,7 @@ int main(int argc, char **argv)
             return 1;
         }
         printf("frame %d: %s\n", k, fr->summary);
-        if (explain) explain_frame(&s, &wl, fr, k);
+        if (o.explain) explain_frame(&s, &wl, fr, k);
         fflush(stdout);
         if (tty && frames > 1) {
             int bar = 40 * (k + 1) / frames;

@@ -1,0 +1,222 @@
+/* cli.c - see cli.h. */
+#include "cli.h"
+#include "eng_scene.h"
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdlib.h>
+#include <string.h>
+
+int cli_fail(const char *prog, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    fprintf(stderr, "%s: ", prog);
+    vfprintf(stderr, fmt, ap);
+    fputc('\n', stderr);
+    va_end(ap);
+    return 2;
+}
+
+/* strtod over the whole string: a finite number or nothing. */
+static int read_real(const char *s, double *out)
+{
+    char *end;
+    errno = 0;
+    double v = s ? strtod(s, &end) : NAN;
+    if (!s || errno || end == s || *end || !isfinite(v)) return 0;
+    *out = v;
+    return 1;
+}
+
+static int real_in(const char *prog, const char *flag, const char *s, double lo, double hi, int lo_open, double *out)
+{
+    double v;
+    if (read_real(s, &v) && (lo_open ? v > lo : v >= lo) && v <= hi) {
+        *out = v;
+        return 1;
+    }
+    const char *got = s ? s : "(nothing)";
+    if (isinf(hi)) cli_fail(prog, "%s needs a number %s %g, got '%s'", flag, lo_open ? ">" : ">=", lo, got);
+    else cli_fail(prog, "%s needs a number in %c%g, %g], got '%s'", flag, lo_open ? '(' : '[', lo, hi, got);
+    return 0;
+}
+
+int cli_num(const char *prog, const char *flag, const char *s, double lo, double hi, double *out)
+{
+    return real_in(prog, flag, s, lo, hi, 0, out);
+}
+
+int cli_num_above(const char *prog, const char *flag, const char *s, double lo, double hi, double *out)
+{
+    return real_in(prog, flag, s, lo, hi, 1, out);
+}
+
+int cli_whole(const char *prog, const char *flag, const char *s, long lo, long hi, long *out)
+{
+    double v;
+    if (read_real(s, &v) && v >= (double)lo && v <= (double)hi && v == floor(v)) {
+        *out = (long)v;
+        return 1;
+    }
+    cli_fail(prog, "%s needs a whole number in %ld..%ld, got '%s'", flag, lo, hi, s ? s : "(nothing)");
+    return 0;
+}
+
+int cli_long(const char *s, long lo, long hi, long *out)
+{
+    char *end;
+    errno = 0;
+    long x = s ? strtol(s, &end, 10) : 0;
+    if (!s || errno || end == s || *end || x < lo || x > hi) return 0;
+    *out = x;
+    return 1;
+}
+
+int cli_res(const char *prog, const char *s, int max, int *w, int *h)
+{
+    char extra;
+    if (sscanf(s, "%dx%d%c", w, h, &extra) == 2 && *w >= 1 && *h >= 1 && *w <= max && *h <= max) return 1;
+    cli_fail(prog, "--res must be WxH with each side in 1..%d, got '%s'", max, s);
+    return 0;
+}
+
+int cli_method(const char *prog, const char *s, int *out)
+{
+    int m = alf_method_parse(s);
+    if (m < 0) {
+        cli_fail(prog, "--method must be brute, separable or table, got '%s'", s);
+        return 0;
+    }
+    *out = m;
+    return 1;
+}
+
+int cli_ends_with(const char *s, const char *suffix)
+{
+    size_t n = strlen(s), m = strlen(suffix);
+    return n >= m && !strcmp(s + n - m, suffix);
+}
+
+/* ------------------------------------------------------ scene overrides */
+
+typedef enum {
+    OV_REAL,      /* double in [lo, hi] */
+    OV_ABOVE,     /* double in (lo, hi] */
+    OV_COUNT,     /* int, a whole number in lo..hi */
+    OV_SWITCH,    /* int set to 1; takes no value */
+    OV_DIRECTION, /* double[2] "POLAR,AZIMUTH", |POLAR| < hi */
+} ov_kind;
+
+typedef struct ov_flag {
+    const char *name, *arg; /* arg: the value as --help names it; NULL for a switch */
+    ov_kind kind;
+    double lo, hi;
+    size_t field; /* offsetof the destination in eng_scene_overrides */
+    int have;     /* offsetof an int set to 1 once the flag is given, or -1 */
+    const char *help; /* a '\n' starts a line in the help column */
+} ov_flag;
+
+#define OV(f) offsetof(eng_scene_overrides, f)
+#define NO_HAVE (-1)
+
+/* The ranges are the programs' own bounds against typing slips; the scene's
+ * check (eng_scene_check) still rejects what does not fit its geometry. */
+static const ov_flag ov_flags[] = {
+    {"--slit-width", "MM", OV_REAL, 1e-6, 1e3, OV(slit_width_mm), NO_HAVE, "young, wavy: slit width (two slits along x)"},
+    {"--separation", "MM", OV_REAL, 1e-6, 1e3, OV(separation_mm), NO_HAVE, "young, wavy: slits' centre-to-centre distance"},
+    {"--distance", "MM", OV_REAL, 1e-3, 1e8, OV(distance_mm), NO_HAVE, "young, aperture, wavy: occluder to screen"},
+    {"--wavelength", "NM", OV_REAL, 100, 3000, OV(wavelength_nm), NO_HAVE, "monochrome wavelength"},
+    {"--white", NULL, OV_SWITCH, 0, 0, OV(white), NO_HAVE,
+     "white light over 380-780 nm; the planner picks the count\n(colour test against 31 wavelengths, dE <= 2.3)"},
+    {"--wavelengths", "N", OV_COUNT, 2, ALF_MAX_WAVELENGTHS, OV(wavelengths), NO_HAVE, "fix the count for white light"},
+    {"--screen", "MM", OV_REAL, 1e-6, 1e6, OV(screen_mm), NO_HAVE,
+     "young, aperture: side of the square screen; lens: sensor width"},
+    {"--width", "MM", OV_REAL, 1e-6, 1e3, OV(width_mm), NO_HAVE, "aperture, box: aperture width"},
+    {"--fnumber", "N", OV_REAL, 0.5, 1000, OV(fnumber), NO_HAVE, "lens (f = 18 mm)"},
+    {"--pitch", "MM", OV_REAL, 1e-5, 100, OV(pitch_mm), NO_HAVE, "fabric: grating pitch"},
+    {"--duty", "D", OV_ABOVE, 0, 1, OV(duty), NO_HAVE, "fabric: duty cycle"},
+    {"--light", "POLAR,AZIMUTH", OV_DIRECTION, -80, 80, OV(light_deg), (int)OV(have_light),
+     "box: the distant source's direction"},
+    {"--time", "S", OV_REAL, -1e6, 1e6, OV(time), (int)OV(have_time), "wavy: animation time"},
+};
+
+static const ov_flag *ov_find(const char *name)
+{
+    for (size_t i = 0; i < sizeof ov_flags / sizeof *ov_flags; i++)
+        if (!strcmp(name, ov_flags[i].name)) return &ov_flags[i];
+    return NULL;
+}
+
+/* Parses `val` into the flag's field of the overrides at `base`. */
+static int ov_value(const char *prog, const ov_flag *o, const char *val, char *base)
+{
+    void *dest = base + o->field;
+    switch (o->kind) {
+    case OV_REAL: return cli_num(prog, o->name, val, o->lo, o->hi, dest);
+    case OV_ABOVE: return cli_num_above(prog, o->name, val, o->lo, o->hi, dest);
+    case OV_COUNT: {
+        long n;
+        if (!cli_whole(prog, o->name, val, (long)o->lo, (long)o->hi, &n)) return 0;
+        *(int *)dest = (int)n;
+        return 1;
+    }
+    case OV_DIRECTION: {
+        double *deg = dest;
+        char extra;
+        if (sscanf(val, "%lf,%lf%c", &deg[0], &deg[1], &extra) == 2 && isfinite(deg[0]) && isfinite(deg[1]) &&
+            fabs(deg[0]) < o->hi)
+            return 1;
+        cli_fail(prog, "%s must be %s in degrees with |POLAR| < %g, got '%s'", o->name, o->arg, o->hi, val);
+        return 0;
+    }
+    case OV_SWITCH: break;
+    }
+    return 0;
+}
+
+int cli_override_parse(const char *prog, const char *flag, const char *val, eng_scene_overrides *ov)
+{
+    const ov_flag *o = ov_find(flag);
+    if (!o) return 0;
+    char *base = (char *)ov;
+    if (o->kind == OV_SWITCH) {
+        *(int *)(base + o->field) = 1;
+        return 1;
+    }
+    if (!val) {
+        cli_fail(prog, "%s needs a value (see --help)", flag);
+        return -1;
+    }
+    if (!ov_value(prog, o, val, base)) return -1;
+    if (o->have != NO_HAVE) *(int *)(base + o->have) = 1;
+    return 2;
+}
+
+/* The bound of a count or of an open range is part of what a user must know
+ * to type a value; it comes from the table so that it cannot drift. */
+static void ov_range(FILE *f, const ov_flag *o)
+{
+    if (o->kind == OV_COUNT) fprintf(f, " (%g..%g)", o->lo, o->hi);
+    else if (o->kind == OV_ABOVE) fprintf(f, ", in (%g, %g]", o->lo, o->hi);
+}
+
+void cli_override_help(FILE *f)
+{
+    for (size_t i = 0; i < sizeof ov_flags / sizeof *ov_flags; i++) {
+        const ov_flag *o = &ov_flags[i];
+        char head[64];
+        snprintf(head, sizeof head, "%s%s%s", o->name, o->arg ? " " : "", o->arg ? o->arg : "");
+        fprintf(f, "  %-23s ", head);
+        for (const char *h = o->help;;) {
+            size_t n = strcspn(h, "\n");
+            fprintf(f, "%.*s", (int)n, h);
+            if (!h[n]) break;
+            h += n + 1;
+            fprintf(f, "\n%26s", "");
+        }
+        ov_range(f, o);
+        fputc('\n', f);
+    }
+}

@@ -1,0 +1,61 @@
+/* cli.h - command-line pieces shared by alf-render, alf-view and alf-probe.
+ *
+ * What: the scene-override flags of the built-in scenes (--slit-width ...
+ * --time), parsed and documented from one table so that alf-render and
+ * alf-view accept and describe them alike; and the checks every flag of the
+ * programs goes through (a number in a range, a whole number, WxH, a gather
+ * method), each naming the flag and the bad value.
+ *
+ * Errors: a helper that rejects a value prints "PROG: message" on stderr and
+ * returns 0 (cli_override_parse: -1); the caller exits with status 2, which
+ * cli_fail returns, before any output file is opened. `prog` is the
+ * program's name as its messages start with ("alf-render").
+ *
+ * Ownership and threads: nothing is allocated and nothing is kept between
+ * calls (no file-scope state); strings are borrowed for the call only. */
+#ifndef ALF_DEMOS_CLI_H
+#define ALF_DEMOS_CLI_H
+
+#include <stdio.h>
+
+typedef struct eng_scene_overrides eng_scene_overrides; /* eng_scene.h; alf-probe needs no engine */
+
+#if defined(__GNUC__)
+#define CLI_PRINTF(f, a) __attribute__((format(printf, f, a)))
+#else
+#define CLI_PRINTF(f, a)
+#endif
+
+/* Prints "PROG: " and the formatted message on stderr; returns 2, the exit
+ * status of bad input, so that `return cli_fail(...)` ends main. */
+int cli_fail(const char *prog, const char *fmt, ...) CLI_PRINTF(2, 3);
+
+/* A finite number in [lo, hi] (hi may be HUGE_VAL) into *out; s NULL counts as
+ * missing. cli_num_above: in (lo, hi]. Both return 1, or 0 after a message. */
+int cli_num(const char *prog, const char *flag, const char *s, double lo, double hi, double *out);
+int cli_num_above(const char *prog, const char *flag, const char *s, double lo, double hi, double *out);
+
+/* A whole number in lo..hi, written as any number strtod reads ("1e3"). */
+int cli_whole(const char *prog, const char *flag, const char *s, long lo, long hi, long *out);
+
+/* A decimal integer in lo..hi and nothing else (strtol); silent: the caller
+ * words the message (script lines, alf-probe's integer flags). */
+int cli_long(const char *s, long lo, long hi, long *out);
+
+/* --res WxH, each side in 1..max. */
+int cli_res(const char *prog, const char *s, int max, int *w, int *h);
+
+/* --method brute|separable|table into *out (an alf_method). */
+int cli_method(const char *prog, const char *s, int *out);
+
+int cli_ends_with(const char *s, const char *suffix);
+
+/* The scene overrides. If `flag` is one, parses it (and `val`, its value if it
+ * takes one; NULL: none was given) into *ov and returns how many arguments it
+ * used, 1 or 2; returns 0 for any other flag, -1 after a message. */
+int cli_override_parse(const char *prog, const char *flag, const char *val, eng_scene_overrides *ov);
+
+/* Their --help lines, one a flag (two columns, as the programs' own). */
+void cli_override_help(FILE *f);
+
+#endif
