@@ -60,7 +60,7 @@ $(B)/alf-render: $(B)/obj/demos/alf-render.o $(B)/obj/demos/cli.o $(B)/libeng.a 
 	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@
 $(B)/alf-bench: $(B)/obj/demos/alf-bench.o $(B)/libeng.a $(B)/libalf.a
 	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@
-$(B)/alf-view: $(B)/obj/demos/alf-view.o $(B)/libeng.a $(B)/libalf.a
+$(B)/alf-view: $(B)/obj/demos/alf-view.o $(B)/obj/demos/cli.o $(B)/libeng.a $(B)/libalf.a
 	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(SDL_LIBS) $(LDLIBS_CORE) -o $@
 
 $(B)/tests/%: $(B)/obj/tests/%.o $(B)/libeng.a $(B)/libalf.a

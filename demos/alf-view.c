@@ -12,6 +12,7 @@
  *
  * Every change rebuilds the scene from its overrides (eng_scene_builtin); a
  * change the scene rejects is undone and its message shown. */
+#include "cli.h"
 #include "eng_scene.h"
 #include <SDL.h>
 #include <SDL_ttf.h>
@@ -31,6 +32,8 @@
 #define FILE_SCENE NBUILTIN /* index of the scene file in view.ss */
 #define HEADLESS_DT (1.0 / 30.0)
 #define STATUS_LEN 512 /* one overlay line */
+
+static const char prog[] = "alf-view";
 
 static const char *const key_help[] = {
     "1-6      young aperture box wavy lens fabric",
@@ -89,13 +92,10 @@ static void usage(FILE *f)
           "  --script FILE           input events to replay (also in a window)\n"
           "  --dump-dir DIR          write DIR/frame0000.png ... (created if missing)\n"
           "  --budget-samples N      work per frame (default 0: one level)\n"
-          "Scene overrides (the first scene), as alf-render:\n"
-          "  --slit-width MM --separation MM --distance MM --wavelength NM --white\n"
-          "  --wavelengths N --screen MM --width MM --fnumber N --pitch MM --duty D\n"
-          "  --light POLAR,AZIMUTH --time S\n"
-          "\n"
-          "Keys:\n",
+          "Scene overrides (the first scene), as alf-render:\n",
           f);
+    cli_override_help(f);
+    fputs("\nKeys:\n", f);
     for (size_t i = 0; i < sizeof key_help / sizeof *key_help; i++) fprintf(f, "  %s\n", key_help[i]);
     fputs("Occluder keys step lengths by a factor 1.1, the F-number by a third of a stop,\n"
           "the duty by 0.05; a change the scene rejects is undone and the overlay says why.\n"
@@ -115,45 +115,6 @@ static void usage(FILE *f)
           "Exit status: 0 on success, 2 on bad flags, a bad scene file or a bad script line\n"
           "(the message names it), 1 when SDL or a file write fails.\n",
           f);
-}
-
-static int bad(const char *fmt, const char *a)
-{
-    fputs("alf-view: ", stderr);
-    fprintf(stderr, fmt, a);
-    fputs("\n", stderr);
-    return 2;
-}
-
-static int num(const char *flag, const char *s, double lo, double hi, double *out)
-{
-    char *end;
-    errno = 0;
-    double v = s ? strtod(s, &end) : NAN;
-    if (!s || errno || end == s || *end || !isfinite(v) || v < lo || v > hi) {
-        fprintf(stderr, "alf-view: %s needs a number in [%g, %g], got '%s'\n", flag, lo, hi, s ? s : "(nothing)");
-        return 0;
-    }
-    *out = v;
-    return 1;
-}
-
-static int whole(const char *flag, const char *s, long lo, long hi, long *out)
-{
-    double x;
-    if (!num(flag, s, (double)lo, (double)hi, &x)) return 0;
-    if (x != floor(x)) {
-        fprintf(stderr, "alf-view: %s needs a whole number, got '%s'\n", flag, s);
-        return 0;
-    }
-    *out = (long)x;
-    return 1;
-}
-
-static int ends_with(const char *s, const char *suf)
-{
-    size_t n = strlen(s), m = strlen(suf);
-    return n >= m && !strcmp(s + n - m, suf);
 }
 
 /* ------------------------------------------------------------ parameters */
@@ -788,16 +749,6 @@ static int script_fail(const char *path, int line, const char *what, const char 
     return 2;
 }
 
-static int parse_long(const char *s, long lo, long hi, long *out)
-{
-    char *end;
-    errno = 0;
-    long x = s ? strtol(s, &end, 10) : 0;
-    if (!s || errno || end == s || *end || x < lo || x > hi) return 0;
-    *out = x;
-    return 1;
-}
-
 static int cmp_event(const void *a, const void *b)
 {
     const script_event *x = a, *y = b;
@@ -829,7 +780,7 @@ static int script_load(const char *path, script_event **out, int *count)
             tok[nt++] = t;
         if (nt == 0 || tok[0][0] == '#') continue;
         script_event e = {.line = line};
-        if (!parse_long(tok[0], 0, 100000000, &e.frame)) {
+        if (!cli_long(tok[0], 0, 100000000, &e.frame)) {
             rc = script_fail(path, line, "FRAME must be a whole number >= 0, got", tok[0]);
             break;
         }
@@ -870,15 +821,15 @@ static int script_load(const char *path, script_event **out, int *count)
             }
         } else if (!strcmp(k, "drag")) {
             e.kind = EV_DRAG;
-            if (!parse_long(tok[2], -100000, 100000, &a) || !parse_long(tok[3], -100000, 100000, &b)) {
+            if (!cli_long(tok[2], -100000, 100000, &a) || !cli_long(tok[3], -100000, 100000, &b)) {
                 rc = script_fail(path, line, "drag DX DY must be whole numbers of pixels, got",
-                                 parse_long(tok[2], -100000, 100000, &a) ? tok[3] : tok[2]);
+                                 cli_long(tok[2], -100000, 100000, &a) ? tok[3] : tok[2]);
                 break;
             }
             e.dx = (int)a, e.dy = (int)b;
         } else if (!strcmp(k, "wheel")) {
             e.kind = EV_WHEEL;
-            if (!parse_long(tok[2], -1000, 1000, &a)) {
+            if (!cli_long(tok[2], -1000, 1000, &a)) {
                 rc = script_fail(path, line, "wheel N must be a whole number in -1000..1000, got", tok[2]);
                 break;
             }
@@ -1113,7 +1064,8 @@ typedef struct options {
     const char *scene, *script, *record, *dump_dir, *shot;
     int headless, scale;
     long frames, shot_after;
-    int scene_flags;
+    int scene_flags, have_budget, have_after;
+    eng_scene_overrides ov; /* for the first scene */
 } options;
 
 /* One line per frame on stdout: the overlay's lines joined. */
@@ -1217,9 +1169,92 @@ static int run_window(view *v, const options *o, const script_event *ev, int nev
     return rc;
 }
 
+/* A flag of alf-view's own that takes a value: 1, or 0 after a message. */
+static int parse_flag(view *v, options *o, const char *f, const char *val)
+{
+    long x;
+    int m;
+    if (!strcmp(f, "--res")) return cli_res(prog, val, 4096, &v->w, &v->h);
+    if (!strcmp(f, "--scale")) {
+        if (!cli_whole(prog, f, val, 1, 16, &x)) return 0;
+        o->scale = (int)x;
+    } else if (!strcmp(f, "--budget-ms")) return cli_num(prog, f, val, 1, 10000, &v->target_ms);
+    else if (!strcmp(f, "--budget-samples")) {
+        o->have_budget = 1;
+        return cli_whole(prog, f, val, 0, 100000000, &v->fixed_budget);
+    } else if (!strcmp(f, "--method")) {
+        if (!cli_method(prog, val, &m)) return 0;
+        v->method = (alf_method)m;
+    } else if (!strcmp(f, "--frames")) return cli_whole(prog, f, val, 1, 10000000, &o->frames);
+    else if (!strcmp(f, "--screenshot")) {
+        if (!cli_ends_with(val, ".png")) return !cli_fail(prog, "--screenshot '%s' must name a .png file", val);
+        o->shot = val;
+    } else if (!strcmp(f, "--screenshot-after")) {
+        o->have_after = 1;
+        return cli_whole(prog, f, val, 1, 10000000, &o->shot_after);
+    } else if (!strcmp(f, "--script")) o->script = val;
+    else if (!strcmp(f, "--record")) o->record = val;
+    else if (!strcmp(f, "--dump-dir")) o->dump_dir = val;
+    else return !cli_fail(prog, "unknown flag '%s' (see --help)", f);
+    return 1;
+}
+
+/* The flags that only make sense together, and the headless budget: -1 if
+ * they fit, else 2. */
+static int check_args(view *v, options *o)
+{
+    if (!o->scene) o->scene = "young";
+    v->headless = o->headless;
+    if (o->headless) {
+        if (!o->frames) return cli_fail(prog, "--headless needs --frames N");
+        if (o->shot) return cli_fail(prog, "--screenshot needs a window; in --headless use --dump-dir (got '%s')", o->shot);
+        if (o->record) return cli_fail(prog, "--record needs a window (got '%s')", o->record);
+        if (!o->have_budget) v->fixed_budget = 0; /* one level per frame: never milliseconds */
+    } else if (o->dump_dir) {
+        return cli_fail(prog, "--dump-dir goes with --headless (got '%s')", o->dump_dir);
+    }
+    if (o->have_after && !o->shot) return cli_fail(prog, "--screenshot-after needs --screenshot FILE.png");
+    if (o->shot && o->frames && o->shot_after > o->frames)
+        return cli_fail(prog, "--screenshot-after is beyond --frames (quit first): no screenshot would be taken");
+    return -1;
+}
+
+/* Reads the command line into *v and *o: -1 when main goes on, else the
+ * exit status (0 after --help, 2 after a message). */
+static int parse_args(int argc, char **argv, view *v, options *o)
+{
+    for (int i = 1; i < argc; i++) {
+        const char *f = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(f, "--help") || !strcmp(f, "-h")) {
+            usage(stdout);
+            return 0;
+        }
+        if (f[0] != '-') {
+            if (o->scene) return cli_fail(prog, "more than one scene given ('%s')", f);
+            o->scene = f;
+            continue;
+        }
+        int used = cli_override_parse(prog, f, val, &o->ov);
+        if (used < 0) return 2;
+        if (used) {
+            o->scene_flags = 1;
+            i += used - 1;
+            continue;
+        }
+        if (!strcmp(f, "--headless")) { o->headless = 1; continue; }
+        if (!strcmp(f, "--no-temporal")) { v->temporal = 0; continue; }
+        if (!strcmp(f, "--verbose")) { v->verbose = 1; continue; }
+        if (!val) return cli_fail(prog, "%s needs a value (see --help)", f);
+        i++;
+        if (!parse_flag(v, o, f, val)) return 2;
+    }
+    return check_args(v, o);
+}
+
 int main(int argc, char **argv)
 {
     options o = {.shot_after = 10};
+    eng_scene_overrides_init(&o.ov);
     view *v = calloc(1, sizeof *v);
     if (!v) return 1;
     v->w = v->h = 256; /* shown at 2x: the finest level of 512x512 takes seconds */
@@ -1227,124 +1262,29 @@ int main(int argc, char **argv)
     v->temporal = 1;
     v->fixed_budget = -1;
     v->target_ms = 33;
-    eng_scene_overrides ov;
-    eng_scene_overrides_init(&ov);
-    int have_budget = 0, have_after = 0;
-
-    for (int i = 1; i < argc; i++) {
-        const char *f = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
-        long x;
-        if (!strcmp(f, "--help") || !strcmp(f, "-h")) {
-            usage(stdout);
-            return 0;
-        }
-        if (f[0] != '-') {
-            if (o.scene) return bad("more than one scene given ('%s')", f);
-            o.scene = f;
-            continue;
-        }
-        if (!strcmp(f, "--headless")) { o.headless = 1; continue; }
-        if (!strcmp(f, "--no-temporal")) { v->temporal = 0; continue; }
-        if (!strcmp(f, "--verbose")) { v->verbose = 1; continue; }
-        if (!strcmp(f, "--white")) { ov.white = 1, o.scene_flags = 1; continue; }
-        if (!val) return bad("%s needs a value (see --help)", f);
-        i++;
-        if (!strcmp(f, "--res")) {
-            char extra;
-            if (sscanf(val, "%dx%d%c", &v->w, &v->h, &extra) != 2 || v->w < 1 || v->h < 1 || v->w > 4096 || v->h > 4096)
-                return bad("--res must be WxH with each side in 1..4096, got '%s'", val);
-        } else if (!strcmp(f, "--scale")) {
-            if (!whole(f, val, 1, 16, &x)) return 2;
-            o.scale = (int)x;
-        } else if (!strcmp(f, "--budget-ms")) {
-            if (!num(f, val, 1, 10000, &v->target_ms)) return 2;
-        } else if (!strcmp(f, "--budget-samples")) {
-            if (!whole(f, val, 0, 100000000, &v->fixed_budget)) return 2;
-            have_budget = 1;
-        } else if (!strcmp(f, "--method")) {
-            int m = alf_method_parse(val);
-            if (m < 0) return bad("--method must be brute, separable or table, got '%s'", val);
-            v->method = (alf_method)m;
-        } else if (!strcmp(f, "--frames")) {
-            if (!whole(f, val, 1, 10000000, &o.frames)) return 2;
-        } else if (!strcmp(f, "--screenshot")) {
-            if (!ends_with(val, ".png")) return bad("--screenshot '%s' must name a .png file", val);
-            o.shot = val;
-        } else if (!strcmp(f, "--screenshot-after")) {
-            if (!whole(f, val, 1, 10000000, &o.shot_after)) return 2;
-            have_after = 1;
-        } else if (!strcmp(f, "--script")) o.script = val;
-        else if (!strcmp(f, "--record")) o.record = val;
-        else if (!strcmp(f, "--dump-dir")) o.dump_dir = val;
-        else {
-            o.scene_flags = 1;
-            if (!strcmp(f, "--slit-width")) { if (!num(f, val, 1e-6, 1e3, &ov.slit_width_mm)) return 2; }
-            else if (!strcmp(f, "--separation")) { if (!num(f, val, 1e-6, 1e3, &ov.separation_mm)) return 2; }
-            else if (!strcmp(f, "--distance")) { if (!num(f, val, 1e-3, 1e8, &ov.distance_mm)) return 2; }
-            else if (!strcmp(f, "--wavelength")) { if (!num(f, val, 100, 3000, &ov.wavelength_nm)) return 2; }
-            else if (!strcmp(f, "--screen")) { if (!num(f, val, 1e-6, 1e6, &ov.screen_mm)) return 2; }
-            else if (!strcmp(f, "--width")) { if (!num(f, val, 1e-6, 1e3, &ov.width_mm)) return 2; }
-            else if (!strcmp(f, "--fnumber")) { if (!num(f, val, 0.5, 1000, &ov.fnumber)) return 2; }
-            else if (!strcmp(f, "--pitch")) { if (!num(f, val, 1e-5, 100, &ov.pitch_mm)) return 2; }
-            else if (!strcmp(f, "--duty")) {
-                if (!num(f, val, 0, 1, &ov.duty)) return 2;
-                if (ov.duty <= 0) return bad("--duty must be in (0, 1], got '%s'", val);
-            } else if (!strcmp(f, "--time")) {
-                if (!num(f, val, -1e6, 1e6, &ov.time)) return 2;
-                ov.have_time = 1;
-            } else if (!strcmp(f, "--wavelengths")) {
-                if (!whole(f, val, 2, ALF_MAX_WAVELENGTHS, &x)) return 2;
-                ov.wavelengths = (int)x;
-            } else if (!strcmp(f, "--light")) {
-                char extra;
-                if (sscanf(val, "%lf,%lf%c", &ov.light_deg[0], &ov.light_deg[1], &extra) != 2 ||
-                    !isfinite(ov.light_deg[0]) || !isfinite(ov.light_deg[1]) || fabs(ov.light_deg[0]) >= 80)
-                    return bad("--light must be POLAR,AZIMUTH in degrees with |POLAR| < 80, got '%s'", val);
-                ov.have_light = 1;
-            } else {
-                return bad("unknown flag '%s' (see --help)", f);
-            }
-        }
-    }
-    if (!o.scene) o.scene = "young";
-    v->headless = o.headless;
-    if (o.headless) {
-        if (!o.frames) return bad("--headless needs --frames N%s", "");
-        if (o.shot) return bad("--screenshot needs a window; in --headless use --dump-dir (got '%s')", o.shot);
-        if (o.record) return bad("--record needs a window (got '%s')", o.record);
-        if (!have_budget) v->fixed_budget = 0; /* one level per frame: never milliseconds */
-    } else if (o.dump_dir) {
-        return bad("--dump-dir goes with --headless (got '%s')", o.dump_dir);
-    }
-    if (have_after && !o.shot) return bad("--screenshot-after needs --screenshot FILE.png%s", "");
-    if (o.shot && o.frames && o.shot_after > o.frames)
-        return bad("--screenshot-after is beyond --frames (%s): no screenshot would be taken", "quit first");
+    int rc = parse_args(argc, argv, v, &o);
+    if (rc >= 0) return rc;
 
     eng_error e = {0};
-    for (int i = 0; i < NBUILTIN; i++) {
-        eng_scene_overrides none;
-        eng_scene_overrides_init(&none);
-        state_reset(&v->ss[i], &none);
-    }
-    {
-        eng_scene_overrides none;
-        eng_scene_overrides_init(&none);
-        state_reset(&v->ss[FILE_SCENE], &none);
-    }
+    eng_scene_overrides none;
+    eng_scene_overrides_init(&none);
+    for (int i = 0; i <= FILE_SCENE; i++) state_reset(&v->ss[i], &none);
     int cur = -1;
-    if (ends_with(o.scene, ".json")) {
-        if (o.scene_flags) return bad("scene overrides go with built-in scenes; edit the file '%s' instead", o.scene);
-        if (eng_scene_load(o.scene, &v->file_scene, &e)) return bad("%s", e.msg);
+    if (cli_ends_with(o.scene, ".json")) {
+        if (o.scene_flags)
+            return cli_fail(prog, "scene overrides go with built-in scenes; edit the file '%s' instead", o.scene);
+        if (eng_scene_load(o.scene, &v->file_scene, &e)) return cli_fail(prog, "%s", e.msg);
         v->file = o.scene;
         cur = FILE_SCENE;
     } else {
         for (int i = 0; i < NBUILTIN; i++)
             if (!strcmp(o.scene, eng_scene_names[i])) cur = i;
-        if (cur < 0) return bad("unknown scene '%s' (young, aperture, box, wavy, lens, fabric or FILE.json)", o.scene);
-        state_reset(&v->ss[cur], &ov);
+        if (cur < 0)
+            return cli_fail(prog, "unknown scene '%s' (young, aperture, box, wavy, lens, fabric or FILE.json)", o.scene);
+        state_reset(&v->ss[cur], &o.ov);
     }
     v->cur = cur;
-    if (view_build(v, cur, &v->s, &e)) return bad("%s", e.msg);
+    if (view_build(v, cur, &v->s, &e)) return cli_fail(prog, "%s", e.msg);
     v->dirty = v->new_accum = 1;
 
     if (o.headless) SDL_setenv("SDL_VIDEODRIVER", "dummy", 1);
@@ -1354,7 +1294,7 @@ int main(int argc, char **argv)
     }
     ev_time_type = SDL_RegisterEvents(1);
     script_event *ev = NULL;
-    int nev = 0, rc;
+    int nev = 0;
     if (o.script && (rc = script_load(o.script, &ev, &nev))) {
         SDL_Quit();
         return rc;
