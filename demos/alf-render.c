@@ -110,8 +110,9 @@ typedef struct options {
 } options;
 
 /* A flag of alf-render's own that takes a value: 1, or 0 after a message. */
-static int parse_flag(options *o, const char *f, const char *v)
+static int parse_flag(void *ctx, const char *f, const char *v)
 {
+    options *o = ctx;
     long n;
     double x;
     if (!strcmp(f, "-o") || !strcmp(f, "--output")) o->out = v;
@@ -155,37 +156,21 @@ static int check_args(const options *o)
     return -1;
 }
 
+static int toggle(void *ctx, const char *f)
+{
+    if (strcmp(f, "--explain")) return 0;
+    ((options *)ctx)->explain = 1;
+    return 1;
+}
+
 /* Reads the command line into *o: -1 when main goes on, else the exit
  * status (0 after --help, 2 after a message). */
 static int parse_args(int argc, char **argv, options *o)
 {
-    for (int i = 1; i < argc; i++) {
-        const char *f = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(f, "--help") || !strcmp(f, "-h")) {
-            usage(stdout);
-            return 0;
-        }
-        if (f[0] != '-') {
-            if (o->scene) return cli_fail(prog, "more than one scene given ('%s')", f);
-            o->scene = f;
-            continue;
-        }
-        int used = cli_override_parse(prog, f, v, &o->ov);
-        if (used < 0) return 2;
-        if (used) {
-            o->scene_flags = 1;
-            i += used - 1;
-            continue;
-        }
-        if (!strcmp(f, "--explain")) {
-            o->explain = 1;
-            continue;
-        }
-        if (!v) return cli_fail(prog, "%s needs a value", f);
-        i++;
-        if (!parse_flag(o, f, v)) return 2;
-    }
-    return check_args(o);
+    const cli_spec spec = {.prog = prog, .usage = usage, .scene = &o->scene, .ov = &o->ov,
+                           .scene_flags = &o->scene_flags, .toggle = toggle, .flag = parse_flag, .ctx = o};
+    int rc = cli_args(&spec, argc, argv);
+    return rc >= 0 ? rc : check_args(o);
 }
 
 /* The scene with the command line's changes, checked: 0, or 2 after a message. */

@@ -1169,9 +1169,17 @@ static int run_window(view *v, const options *o, const script_event *ev, int nev
     return rc;
 }
 
+/* What the command line fills in. */
+typedef struct args {
+    view *v;
+    options *o;
+} args;
+
 /* A flag of alf-view's own that takes a value: 1, or 0 after a message. */
-static int parse_flag(view *v, options *o, const char *f, const char *val)
+static int parse_flag(void *ctx, const char *f, const char *val)
 {
+    view *v = ((args *)ctx)->v;
+    options *o = ((args *)ctx)->o;
     long x;
     int m;
     if (!strcmp(f, "--res")) return cli_res(prog, val, 4096, &v->w, &v->h);
@@ -1219,36 +1227,25 @@ static int check_args(view *v, options *o)
     return -1;
 }
 
+static int toggle(void *ctx, const char *f)
+{
+    args *a = ctx;
+    if (!strcmp(f, "--headless")) a->o->headless = 1;
+    else if (!strcmp(f, "--no-temporal")) a->v->temporal = 0;
+    else if (!strcmp(f, "--verbose")) a->v->verbose = 1;
+    else return 0;
+    return 1;
+}
+
 /* Reads the command line into *v and *o: -1 when main goes on, else the
  * exit status (0 after --help, 2 after a message). */
 static int parse_args(int argc, char **argv, view *v, options *o)
 {
-    for (int i = 1; i < argc; i++) {
-        const char *f = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(f, "--help") || !strcmp(f, "-h")) {
-            usage(stdout);
-            return 0;
-        }
-        if (f[0] != '-') {
-            if (o->scene) return cli_fail(prog, "more than one scene given ('%s')", f);
-            o->scene = f;
-            continue;
-        }
-        int used = cli_override_parse(prog, f, val, &o->ov);
-        if (used < 0) return 2;
-        if (used) {
-            o->scene_flags = 1;
-            i += used - 1;
-            continue;
-        }
-        if (!strcmp(f, "--headless")) { o->headless = 1; continue; }
-        if (!strcmp(f, "--no-temporal")) { v->temporal = 0; continue; }
-        if (!strcmp(f, "--verbose")) { v->verbose = 1; continue; }
-        if (!val) return cli_fail(prog, "%s needs a value (see --help)", f);
-        i++;
-        if (!parse_flag(v, o, f, val)) return 2;
-    }
-    return check_args(v, o);
+    args a = {v, o};
+    const cli_spec spec = {.prog = prog, .usage = usage, .scene = &o->scene, .ov = &o->ov,
+                           .scene_flags = &o->scene_flags, .toggle = toggle, .flag = parse_flag, .ctx = &a};
+    int rc = cli_args(&spec, argc, argv);
+    return rc >= 0 ? rc : check_args(v, o);
 }
 
 int main(int argc, char **argv)

@@ -30,6 +30,8 @@ static int read_real(const char *s, double *out)
     return 1;
 }
 
+/* The message names the range as the flag's check has it; an unbounded one
+ * reads "> 0", not "(0, inf]". */
 static int real_in(const char *prog, const char *flag, const char *s, double lo, double hi, int lo_open, double *out)
 {
     double v;
@@ -219,4 +221,34 @@ void cli_override_help(FILE *f)
         ov_range(f, o);
         fputc('\n', f);
     }
+}
+
+/* --------------------------------------------------------------- argv */
+
+int cli_args(const cli_spec *spec, int argc, char **argv)
+{
+    for (int i = 1; i < argc; i++) {
+        const char *f = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(f, "--help") || !strcmp(f, "-h")) {
+            spec->usage(stdout);
+            return 0;
+        }
+        if (spec->scene && f[0] != '-') {
+            if (*spec->scene) return cli_fail(spec->prog, "more than one scene given ('%s')", f);
+            *spec->scene = f;
+            continue;
+        }
+        int used = spec->ov ? cli_override_parse(spec->prog, f, val, spec->ov) : 0;
+        if (used < 0) return 2;
+        if (used) {
+            *spec->scene_flags = 1;
+            i += used - 1;
+            continue;
+        }
+        if (spec->toggle(spec->ctx, f)) continue;
+        if (!val) return cli_fail(spec->prog, "%s needs a value (see --help)", f);
+        i++;
+        if (!spec->flag(spec->ctx, f, val)) return 2;
+    }
+    return -1;
 }

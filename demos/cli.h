@@ -1,18 +1,20 @@
 /* cli.h - command-line pieces shared by alf-render, alf-view and alf-probe.
  *
- * What: the scene-override flags of the built-in scenes (--slit-width ...
- * --time), parsed and documented from one table so that alf-render and
- * alf-view accept and describe them alike; and the checks every flag of the
- * programs goes through (a number in a range, a whole number, WxH, a gather
- * method), each naming the flag and the bad value.
+ * What: one walk over argv (cli_args: --help, the scene, the scene
+ * overrides, then the program's own flags through two callbacks); the
+ * scene-override flags of the built-in scenes (--slit-width ... --time),
+ * parsed and documented from one table so that alf-render and alf-view
+ * accept and describe them alike; and the checks a flag's value goes
+ * through (a number in a range, a whole number, WxH, a gather method).
  *
- * Errors: a helper that rejects a value prints "PROG: message" on stderr and
- * returns 0 (cli_override_parse: -1); the caller exits with status 2, which
- * cli_fail returns, before any output file is opened. `prog` is the
- * program's name as its messages start with ("alf-render").
+ * Errors: a check that rejects a value prints "PROG: message" naming the
+ * flag and the value on stderr and returns 0 (cli_override_parse: -1); the
+ * program then exits with status 2, which cli_fail returns, before it opens
+ * any output. `prog` is the name the messages start with ("alf-render").
  *
  * Ownership and threads: nothing is allocated and nothing is kept between
- * calls (no file-scope state); strings are borrowed for the call only. */
+ * calls (no file-scope state); strings are borrowed for the call, except
+ * that cli_args points the scene at its argv element. */
 #ifndef ALF_DEMOS_CLI_H
 #define ALF_DEMOS_CLI_H
 
@@ -27,7 +29,8 @@ typedef struct eng_scene_overrides eng_scene_overrides; /* eng_scene.h; alf-prob
 #endif
 
 /* Prints "PROG: " and the formatted message on stderr; returns 2, the exit
- * status of bad input, so that `return cli_fail(...)` ends main. */
+ * status of bad input, so that `return cli_fail(...)` ends main (and
+ * `return !cli_fail(...)` a check that returns 1 or 0, as those below). */
 int cli_fail(const char *prog, const char *fmt, ...) CLI_PRINTF(2, 3);
 
 /* A finite number in [lo, hi] (hi may be HUGE_VAL) into *out; s NULL counts as
@@ -49,6 +52,25 @@ int cli_res(const char *prog, const char *s, int max, int *w, int *h);
 int cli_method(const char *prog, const char *s, int *out);
 
 int cli_ends_with(const char *s, const char *suffix);
+
+/* The walk over argv the programs share: --help and -h print usage to
+ * stdout; a word that is no flag is the scene (one at most); then the scene
+ * overrides; then the program's own flags, first as toggles (no value),
+ * else with the value after them. The callbacks get `ctx`. */
+typedef struct cli_spec {
+    const char *prog;
+    void (*usage)(FILE *f);
+    const char **scene;      /* NULL: the program takes no scene */
+    eng_scene_overrides *ov; /* NULL: it takes no scene overrides */
+    int *scene_flags;        /* with ov: set to 1 once an override is given */
+    int (*toggle)(void *ctx, const char *flag);                /* 1 if `flag` is one (now applied), else 0 */
+    int (*flag)(void *ctx, const char *flag, const char *val); /* 1, or 0 after a message */
+    void *ctx;
+} cli_spec;
+
+/* -1 when every argument is read, else the exit status: 0 after --help, 2
+ * after a message. */
+int cli_args(const cli_spec *spec, int argc, char **argv);
 
 /* The scene overrides. If `flag` is one, parses it (and `val`, its value if it
  * takes one; NULL: none was given) into *ov and returns how many arguments it
