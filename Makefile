@@ -54,7 +54,7 @@ $(B)/libalf.a: $(ALF_OBJ)
 $(B)/libeng.a: $(ENG_OBJ)
 	$(AR) rcs $@ $^
 
-$(B)/alf-probe: $(B)/obj/demos/alf-probe.o $(B)/libalf.a
+$(B)/alf-probe: $(B)/obj/demos/alf-probe.o $(B)/obj/demos/cli.o $(B)/libalf.a
 	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@
 $(B)/alf-render: $(B)/obj/demos/alf-render.o $(B)/obj/demos/cli.o $(B)/libeng.a $(B)/libalf.a
 	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@

@@ -2,7 +2,7 @@
  * All input is read and checked before anything is computed, so a bad line
  * or flag leaves stdout empty. */
 #include "alf.h"
-#include <errno.h>
+#include "cli.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -36,89 +36,77 @@ static void usage(FILE *f)
           f);
 }
 
-static int bad(const char *fmt, const char *a, const char *b)
+static const char prog[] = "alf-probe";
+
+typedef struct options {
+    const char *aperture, *source;
+    double width, height, sep, lambda_nm, zs_mm, tol;
+    int count, samples, method, explain; /* the lengths stay 0 until given: positive() takes none <= 0 */
+} options;
+
+static int positive(const char *flag, const char *s, double *out)
 {
-    fputs("alf-probe: ", stderr);
-    fprintf(stderr, fmt, a, b);
-    fputs("\n", stderr);
-    return 2;
+    return cli_num_above(prog, flag, s, 0, HUGE_VAL, out);
 }
 
-/* A number in (0, inf) for flag `flag`, else NaN. */
-static double parse_positive(const char *flag, const char *s, int *ok)
+/* One flag with its value: 1, or 0 after a message. */
+static int parse_flag(void *ctx, const char *f, const char *v)
 {
-    char *end;
-    errno = 0;
-    double v = s ? strtod(s, &end) : 0.0;
-    if (!s || errno || end == s || *end || !(v > 0.0) || !isfinite(v)) {
-        bad("%s needs a positive number, got '%s'", flag, s ? s : "(nothing)");
-        *ok = 0;
-        return NAN;
-    }
-    return v;
+    options *o = ctx;
+    long n;
+    if (!strcmp(f, "--aperture")) {
+        if (strcmp(v, "rect") && strcmp(v, "slits")) return !cli_fail(prog, "--aperture must be rect or slits, got '%s'", v);
+        o->aperture = v;
+    } else if (!strcmp(f, "--width")) return positive(f, v, &o->width);
+    else if (!strcmp(f, "--height")) return positive(f, v, &o->height);
+    else if (!strcmp(f, "--separation")) return positive(f, v, &o->sep);
+    else if (!strcmp(f, "--wavelength")) return positive(f, v, &o->lambda_nm);
+    else if (!strcmp(f, "--source-distance")) return positive(f, v, &o->zs_mm);
+    else if (!strcmp(f, "--tol")) return positive(f, v, &o->tol);
+    else if (!strcmp(f, "--count")) {
+        if (!cli_long(v, 1, 100000, &n)) return !cli_fail(prog, "--count must be an integer in [1, 100000], got '%s'", v);
+        o->count = (int)n;
+    } else if (!strcmp(f, "--source")) {
+        if (strcmp(v, "plane") && strcmp(v, "point")) return !cli_fail(prog, "--source must be plane or point, got '%s'", v);
+        o->source = v;
+    } else if (!strcmp(f, "--method")) return cli_method(prog, v, &o->method);
+    else if (!strcmp(f, "--samples")) {
+        if (!strcmp(v, "auto")) o->samples = 0;
+        else if (cli_long(v, 1, 10000000, &n)) o->samples = (int)n;
+        else return !cli_fail(prog, "--samples must be auto or an integer in [1, 10000000], got '%s'", v);
+    } else return !cli_fail(prog, "unknown flag '%s' (see --help)", f);
+    return 1;
 }
 
-int main(int argc, char **argv)
+static int toggle(void *ctx, const char *f)
 {
-    const char *aperture = NULL, *source = "plane";
-    double width = 0, height = 0, sep = 0, lambda_nm = 0, zs_mm = 0, tol = 0;
-    int count = 2, samples = 0, method = ALF_METHOD_SEPARABLE, explain = 0, ok = 1;
-    int have_width = 0, have_height = 0, have_sep = 0, have_zs = 0;
+    if (strcmp(f, "--explain")) return 0;
+    ((options *)ctx)->explain = 1;
+    return 1;
+}
 
-    for (int i = 1; i < argc; i++) {
-        const char *f = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(f, "--help") || !strcmp(f, "-h")) {
-            usage(stdout);
-            return 0;
-        } else if (!strcmp(f, "--explain")) {
-            explain = 1;
-            continue;
-        }
-        if (!v) return bad("%s needs a value%s", f, "");
-        i++;
-        if (!strcmp(f, "--aperture")) {
-            if (strcmp(v, "rect") && strcmp(v, "slits")) return bad("--aperture must be rect or slits, got '%s'%s", v, "");
-            aperture = v;
-        } else if (!strcmp(f, "--width")) width = parse_positive(f, v, &ok), have_width = 1;
-        else if (!strcmp(f, "--height")) height = parse_positive(f, v, &ok), have_height = 1;
-        else if (!strcmp(f, "--separation")) sep = parse_positive(f, v, &ok), have_sep = 1;
-        else if (!strcmp(f, "--wavelength")) lambda_nm = parse_positive(f, v, &ok);
-        else if (!strcmp(f, "--source-distance")) zs_mm = parse_positive(f, v, &ok), have_zs = 1;
-        else if (!strcmp(f, "--tol")) tol = parse_positive(f, v, &ok);
-        else if (!strcmp(f, "--count")) {
-            char *end;
-            long c = strtol(v, &end, 10);
-            if (*end || end == v || c < 1 || c > 100000) return bad("--count must be an integer in [1, 100000], got '%s'%s", v, "");
-            count = (int)c;
-        } else if (!strcmp(f, "--source")) {
-            if (strcmp(v, "plane") && strcmp(v, "point")) return bad("--source must be plane or point, got '%s'%s", v, "");
-            source = v;
-        } else if (!strcmp(f, "--method")) {
-            method = alf_method_parse(v);
-            if (method < 0) return bad("--method must be brute, separable or table, got '%s'%s", v, "");
-        } else if (!strcmp(f, "--samples")) {
-            if (!strcmp(v, "auto")) samples = 0;
-            else {
-                char *end;
-                long n = strtol(v, &end, 10);
-                if (*end || end == v || n < 1 || n > 10000000)
-                    return bad("--samples must be auto or an integer in [1, 10000000], got '%s'%s", v, "");
-                samples = (int)n;
-            }
-        } else {
-            return bad("unknown flag '%s' (see --help)%s", f, "");
-        }
-        if (!ok) return 2;
-    }
-    if (!aperture) return bad("--aperture rect|slits is required (see --help)%s%s", "", "");
-    if (!have_width) return bad("--width MM is required%s%s", "", "");
-    if (lambda_nm <= 0) return bad("--wavelength NM is required%s%s", "", "");
-    if (!strcmp(aperture, "slits") && !have_sep && count > 1) return bad("--aperture slits needs --separation MM%s%s", "", "");
-    if (!strcmp(source, "point") && !have_zs) return bad("--source point needs --source-distance MM%s%s", "", "");
-    if (have_zs && strcmp(source, "point")) return bad("--source-distance goes with --source point%s%s", "", "");
-    if (!have_height) height = width;
+/* Reads the command line into *o: -1 when main goes on, else the exit
+ * status (0 after --help, 2 after a message). */
+static int parse_args(int argc, char **argv, options *o)
+{
+    const cli_spec spec = {.prog = prog, .usage = usage, .toggle = toggle, .flag = parse_flag, .ctx = o};
+    int rc = cli_args(&spec, argc, argv);
+    if (rc >= 0) return rc;
+    if (!o->aperture) return cli_fail(prog, "--aperture rect|slits is required (see --help)");
+    if (o->width <= 0) return cli_fail(prog, "--width MM is required");
+    if (o->lambda_nm <= 0) return cli_fail(prog, "--wavelength NM is required");
+    if (!strcmp(o->aperture, "slits") && o->sep <= 0 && o->count > 1)
+        return cli_fail(prog, "--aperture slits needs --separation MM");
+    if (!strcmp(o->source, "point") && o->zs_mm <= 0) return cli_fail(prog, "--source point needs --source-distance MM");
+    if (o->zs_mm > 0 && strcmp(o->source, "point")) return cli_fail(prog, "--source-distance goes with --source point");
+    if (o->height <= 0) o->height = o->width;
+    return -1;
+}
 
-    /* Read and check every line before computing anything. */
+/* Reads and checks every line of stdin before anything is computed: 0 with
+ * *out (the caller frees it) holding *n points, else the exit status. */
+static int read_points(double **out, size_t *n_out)
+{
     size_t cap = 1024, n = 0;
     double *pts = malloc(sizeof *pts * 3 * cap);
     char line[1024];
@@ -156,29 +144,42 @@ int main(int argc, char **argv)
         fputs("alf-probe: out of memory\n", stderr);
         return 1;
     }
+    *out = pts;
+    *n_out = n;
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    options o = {.source = "plane", .count = 2, .method = ALF_METHOD_SEPARABLE};
+    int rc = parse_args(argc, argv, &o);
+    if (rc >= 0) return rc;
+    double *pts;
+    size_t n;
+    if ((rc = read_points(&pts, &n))) return rc;
     if (n == 0) {
         free(pts);
         return 0;
     }
 
     alf_gather_desc d = {0};
-    d.lambda = lambda_nm * 1e-9;
-    d.method = (alf_method)method;
-    d.samples = samples;
-    d.tol = tol;
+    d.lambda = o.lambda_nm * 1e-9;
+    d.method = (alf_method)o.method;
+    d.samples = o.samples;
+    d.tol = o.tol;
     d.occ.u[0] = 1;
     d.occ.v[1] = 1;
     d.occ.x.kind = ALF_TX_SLITS;
-    d.occ.x.width = width * 1e-3;
-    if (!strcmp(aperture, "slits")) {
-        d.occ.x.count = count;
-        d.occ.x.separation = sep * 1e-3;
+    d.occ.x.width = o.width * 1e-3;
+    if (!strcmp(o.aperture, "slits")) {
+        d.occ.x.count = o.count;
+        d.occ.x.separation = o.sep * 1e-3;
     }
     d.occ.y.kind = ALF_TX_SLITS;
-    d.occ.y.width = height * 1e-3;
-    if (!strcmp(source, "point")) {
+    d.occ.y.width = o.height * 1e-3;
+    if (!strcmp(o.source, "point")) {
         d.src.kind = ALF_SOURCE_POINT;
-        d.src.pos[2] = -zs_mm * 1e-3;
+        d.src.pos[2] = -o.zs_mm * 1e-3;
     } else {
         d.src.kind = ALF_SOURCE_PLANE;
         d.src.dir[2] = 1;
@@ -199,10 +200,10 @@ int main(int argc, char **argv)
         return 2;
     }
     const alf_plan *plan = alf_gather_plan(g);
-    if (explain) fprintf(stderr, "alf-probe: %s\n", plan->reason);
+    if (o.explain) fprintf(stderr, "alf-probe: %s\n", plan->reason);
     if (plan->undersampled)
         fprintf(stderr, "alf-probe: warning: --samples %d is below the sampling criterion (%d, %d per axis): expect aliasing\n",
-                samples, plan->x.nyquist, plan->y.nyquist);
+                o.samples, plan->x.nyquist, plan->y.nyquist);
     if (plan->beyond_paraxial)
         fprintf(stderr, "alf-probe: warning: receivers reach %.2f deg, beyond the paraxial limit %.2f deg\n",
                 plan->max_angle * 180 / 3.14159265358979, plan->paraxial_limit * 180 / 3.14159265358979);
