@@ -54,13 +54,13 @@ $(B)/libalf.a: $(ALF_OBJ)
 $(B)/libeng.a: $(ENG_OBJ)
 	$(AR) rcs $@ $^
 
-$(B)/alf-probe: $(B)/obj/demos/alf-probe.o $(B)/libalf.a
+$(B)/alf-probe: $(B)/obj/demos/alf-probe.o $(B)/obj/demos/cli.o $(B)/libalf.a
 	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@
-$(B)/alf-render: $(B)/obj/demos/alf-render.o $(B)/libeng.a $(B)/libalf.a
+$(B)/alf-render: $(B)/obj/demos/alf-render.o $(B)/obj/demos/cli.o $(B)/libeng.a $(B)/libalf.a
 	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@
 $(B)/alf-bench: $(B)/obj/demos/alf-bench.o $(B)/libeng.a $(B)/libalf.a
 	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@
-$(B)/alf-view: $(B)/obj/demos/alf-view.o $(B)/libeng.a $(B)/libalf.a
+$(B)/alf-view: $(B)/obj/demos/alf-view.o $(B)/obj/demos/cli.o $(B)/libeng.a $(B)/libalf.a
 	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(SDL_LIBS) $(LDLIBS_CORE) -o $@
 
 $(B)/tests/%: $(B)/obj/tests/%.o $(B)/libeng.a $(B)/libalf.a
