@@ -16,11 +16,13 @@ B = build
 ALF_SRC  = $(wildcard alf/*.c)
 ENG_SRC  = $(wildcard engine/*.c)
 TEST_SRC = $(wildcard tests/test_*.c)
+# alf-bench is built from its parts (demos/bench/bench.h lists them); the other programs from one demos/NAME.c each.
+BENCH_SRC = $(wildcard demos/bench/*.c)
 ALF_OBJ  = $(ALF_SRC:%.c=$(B)/obj/%.o)
 ENG_OBJ  = $(ENG_SRC:%.c=$(B)/obj/%.o)
+BENCH_OBJ = $(BENCH_SRC:%.c=$(B)/obj/%.o)
 TESTS    = $(TEST_SRC:tests/%.c=$(B)/tests/%)
 PROGS    = $(B)/alf-probe $(B)/alf-render $(B)/alf-view $(B)/alf-bench
-PROGS   := $(filter $(patsubst demos/%.c,$(B)/%,$(wildcard demos/alf-*.c)),$(PROGS))
 
 .PHONY: all deps run demo test validate sanitize golden-update clean bench chart install
 # Keep objects: they are not intermediates to delete after linking.
@@ -58,7 +60,7 @@ $(B)/alf-probe: $(B)/obj/demos/alf-probe.o $(B)/libalf.a
 	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@
 $(B)/alf-render: $(B)/obj/demos/alf-render.o $(B)/libeng.a $(B)/libalf.a
 	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@
-$(B)/alf-bench: $(B)/obj/demos/alf-bench.o $(B)/libeng.a $(B)/libalf.a
+$(B)/alf-bench: $(BENCH_OBJ) $(B)/libeng.a $(B)/libalf.a
 	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@
 $(B)/alf-view: $(B)/obj/demos/alf-view.o $(B)/libeng.a $(B)/libalf.a
 	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(SDL_LIBS) $(LDLIBS_CORE) -o $@
