@@ -91,7 +91,8 @@ validate: all
 test: all
 	@sh tests/run.sh $(TESTS)
 
-# Speed against accuracy (issue 5): CSVs into build/bench, about 10 minutes.
+# Speed against accuracy (issue 5): CSVs into build/bench; a full run takes several minutes (longer while
+# other work shares the cores). alf-bench --quick (tests/test_bench) is the short one.
 bench: $(B)/alf-bench
 	$(B)/alf-bench --out $(B)/bench
 
