@@ -16,11 +16,13 @@ B = build
 ALF_SRC  = $(wildcard alf/*.c)
 ENG_SRC  = $(wildcard engine/*.c)
 TEST_SRC = $(wildcard tests/test_*.c)
+# alf-bench is built from its parts (demos/bench/bench.h lists them); the other programs from one demos/NAME.c each.
+BENCH_SRC = $(wildcard demos/bench/*.c)
 ALF_OBJ  = $(ALF_SRC:%.c=$(B)/obj/%.o)
 ENG_OBJ  = $(ENG_SRC:%.c=$(B)/obj/%.o)
+BENCH_OBJ = $(BENCH_SRC:%.c=$(B)/obj/%.o)
 TESTS    = $(TEST_SRC:tests/%.c=$(B)/tests/%)
 PROGS    = $(B)/alf-probe $(B)/alf-render $(B)/alf-view $(B)/alf-bench
-PROGS   := $(filter $(patsubst demos/%.c,$(B)/%,$(wildcard demos/alf-*.c)),$(PROGS))
 
 .PHONY: all deps run demo test validate sanitize golden-update clean bench chart install
 # Keep objects: they are not intermediates to delete after linking.
@@ -58,7 +60,7 @@ $(B)/alf-probe: $(B)/obj/demos/alf-probe.o $(B)/obj/demos/cli.o $(B)/libalf.a
 	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@
 $(B)/alf-render: $(B)/obj/demos/alf-render.o $(B)/obj/demos/cli.o $(B)/libeng.a $(B)/libalf.a
 	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@
-$(B)/alf-bench: $(B)/obj/demos/alf-bench.o $(B)/libeng.a $(B)/libalf.a
+$(B)/alf-bench: $(BENCH_OBJ) $(B)/libeng.a $(B)/libalf.a
 	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@
 $(B)/alf-view: $(B)/obj/demos/alf-view.o $(B)/obj/demos/cli.o $(B)/libeng.a $(B)/libalf.a
 	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(SDL_LIBS) $(LDLIBS_CORE) -o $@
@@ -89,7 +91,8 @@ validate: all
 test: all
 	@sh tests/run.sh $(TESTS)
 
-# Speed against accuracy (issue 5): CSVs into build/bench, about 10 minutes.
+# Speed against accuracy (issue 5): CSVs into build/bench; a full run takes several minutes (longer while
+# other work shares the cores). alf-bench --quick (tests/test_bench) is the short one.
 bench: $(B)/alf-bench
 	$(B)/alf-bench --out $(B)/bench
 
