@@ -33,6 +33,7 @@
 #define ENG_SCENE_H
 
 #include "alf.h"
+#include "alf_effect.h"
 #include "eng.h"
 
 #ifdef __cplusplus
@@ -159,6 +160,12 @@ void eng_renderer_destroy(eng_renderer *r);
 eng_result eng_renderer_gbuffer(eng_renderer *r, const eng_scene *s, const eng_gbuffer **gb, eng_error *err);
 /* The meshes of the last G-buffer (borrowed likewise). */
 const eng_mesh *const *eng_renderer_meshes(const eng_renderer *r, int *n);
+/* The plugin desc the frame shades the scene's ALF surfaces with: its
+ * occluder, source and wavelengths, the gather's settings, and for a
+ * head-on screen no culling and no room for motion. A program that shades
+ * the scene's G-buffer itself through alf_effect (the bench) makes the same
+ * plan from it. */
+void eng_scene_effect_desc(const eng_scene *s, alf_method method, int levels, int keep_inside, alf_effect_desc *d);
 /* Direct light reaching a surface point with normal n (need not be unit):
  * the scene's ambient plus each diffuse point light's power n.l / r^2.
  * Pure, thread-safe. */

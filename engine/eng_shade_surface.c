@@ -114,22 +114,27 @@ static eng_result shadow_update(eng_surface *sf, const eng_renderer *r, const en
     return ENG_OK;
 }
 
+void eng_scene_effect_desc(const eng_scene *s, alf_method method, int levels, int keep_inside, alf_effect_desc *d)
+{
+    memset(d, 0, sizeof *d); /* alf_effect_update compares it byte for byte */
+    memcpy(&d->occ, &s->occluder, sizeof d->occ);
+    memcpy(&d->src, &s->source, sizeof d->src);
+    memcpy(&d->spectrum, &s->spectrum, sizeof d->spectrum);
+    d->method = method;
+    d->samples = s->render.samples;
+    d->tol = s->render.tol;
+    d->levels = levels;
+    /* a head-on screen: every pixel is a receiver, and it does not move */
+    d->shade_all = s->planar_screen;
+    d->fixed_receivers = s->planar_screen;
+    d->keep_inside = keep_inside;
+}
+
 static eng_result effect_update(eng_surface *sf, const eng_scene *s, alf_method method, int levels, int keep_inside,
                                 eng_error *err)
 {
     alf_effect_desc d;
-    memset(&d, 0, sizeof d); /* alf_effect_update compares it byte for byte */
-    memcpy(&d.occ, &s->occluder, sizeof d.occ);
-    memcpy(&d.src, &s->source, sizeof d.src);
-    memcpy(&d.spectrum, &s->spectrum, sizeof d.spectrum);
-    d.method = method;
-    d.samples = s->render.samples;
-    d.tol = s->render.tol;
-    d.levels = levels;
-    /* a head-on screen: every pixel is a receiver, and it does not move */
-    d.shade_all = s->planar_screen;
-    d.fixed_receivers = s->planar_screen;
-    d.keep_inside = keep_inside;
+    eng_scene_effect_desc(s, method, levels, keep_inside, &d);
     alf_error ae;
     alf_result r = sf->fx ? alf_effect_update(sf->fx, &d, &ae) : alf_effect_create(&d, &sf->fx, &ae);
     return r ? eng_fail_alf(err, &ae, "%s", s->name) : ENG_OK;

@@ -153,24 +153,17 @@ typedef struct bench_ctx {
 /* ------------------------------------------------------------------- glue */
 
 /* The source in the occluder frame; the fields of the planned alf_source_local. */
-typedef struct bench_source_local {
-    double th0[2];          /* plane: direction slopes; point: the slopes from the source through the origin */
-    double xs[2];           /* point: the source's X, Y */
-    double zs;              /* point: its distance before the occluder (> 0); plane: 0 */
-    int point;
-} bench_source_local;
 
-/* The engine's beam test (eng_frame.c, as it was when the bench copied it):
- * the occluder's shadow along the source's rays widened by
- * 10 lambda / (narrowest opening) a side; u, v, n, o the occluder's frame. */
-typedef struct beam { double u[3], v[3], n[3], o[3], th0[2], half[2], spread[2], zs; } beam;
 
-eng_gbuffer *glue_gbuffer(const eng_scene *es, int w, int h, double time);
-void glue_shade_direct(const eng_scene *s, const double p[3], const double n[3], double e[3]);
+/* The engine's beam (alf_effect, as a frame plans the scene) and a
+ * renderer for the scene's G-buffer, through the public API only (glue.c). */
+typedef struct beam { alf_effect *fx; } beam;
+
+const eng_gbuffer *glue_gbuffer(eng_renderer *r, eng_scene *es, int w, int h, double time);
 void glue_beam_make(const eng_scene *es, beam *b);
+void glue_beam_free(beam *b);
 int glue_beam_test(const beam *b, const double world[3], double local[3]);
-alf_result glue_source_local(const alf_occluder *occ, const alf_source *src, bench_source_local *dest,
-                             alf_error *err);
+eng_renderer *glue_renderer(void);
 
 /* ------------------------------------------------------------ the parts */
 

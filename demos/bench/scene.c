@@ -76,9 +76,9 @@ double ref_rs_at(const bench_scene *s, const double *p)
 /* Occluder, source and light in the occluder frame from an engine scene. */
 int scene_optics(const eng_scene *es, bench_scene *s, double lambda)
 {
-    bench_source_local sl;
+    alf_source_local sl;
     alf_error ae;
-    if (glue_source_local(&es->occluder, &es->source, &sl, &ae)) {
+    if (alf_source_local_make(&es->occluder, &es->source, &sl, &ae)) {
         fprintf(stderr, "alf-bench: %s: %s\n", es->name, ae.msg);
         return -1;
     }
@@ -230,8 +230,12 @@ int scene_surface(bench_scene *s, const char *label, const char *builtin, int w)
     if (scene_begin(s, label, builtin, NULL, &es)) return -1;
     if (scene_optics(&es, s, es.spectrum.lambda[0])) return -1;
     s->w = s->h = w;
-    eng_gbuffer *gb = glue_gbuffer(&es, w, w, es.time);
-    if (!gb) return -1;
+    eng_renderer *r = glue_renderer();
+    const eng_gbuffer *gb = glue_gbuffer(r, &es, w, w, es.time);
+    if (!gb) {
+        eng_renderer_destroy(r);
+        return -1;
+    }
     beam b;
     glue_beam_make(&es, &b);
     s->p = xcalloc((size_t)w * w * 3, sizeof *s->p);
@@ -243,7 +247,8 @@ int scene_surface(bench_scene *s, const char *label, const char *builtin, int w)
         memcpy(s->p + 3 * c, p, sizeof p);
         c++;
     }
-    eng_gbuffer_destroy(gb);
+    glue_beam_free(&b);
+    eng_renderer_destroy(r);
     s->n = c;
     s->lit_fraction = (double)c / ((double)w * w);
     return c > 0 ? 0 : -1;

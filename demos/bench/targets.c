@@ -118,8 +118,12 @@ static void shading_cost(const char *name, int w, int reps, shade_cost *sc)
     eng_error ee;
     sc->diffuse_ns = sc->alf_ns = sc->alf_build_ms = NAN;
     if (eng_scene_builtin(name, NULL, &es, &ee)) return;
-    eng_gbuffer *gb = glue_gbuffer(&es, w, w, es.time);
-    if (!gb) return;
+    eng_renderer *rd = glue_renderer();
+    const eng_gbuffer *gb = glue_gbuffer(rd, &es, w, w, es.time);
+    if (!gb) {
+        eng_renderer_destroy(rd);
+        return;
+    }
     beam b;
     glue_beam_make(&es, &b);
     long np = (long)w * w, nv = 0;
@@ -135,7 +139,7 @@ static void shading_cost(const char *name, int w, int reps, shade_cost *sc)
             long k = vis[m];
             double nrm[3], e[3];
             gb_normal(gb, k, nrm);
-            glue_shade_direct(&es, gb->pos + 3 * k, nrm, e);
+            eng_shade_direct(&es, gb->pos + 3 * k, nrm, e);
             for (int q = 0; q < 3; q++) out[3 * k + q] = (float)(gb->albedo[3 * k + q] / M_PI * e[q]);
         }
         double t1 = now();
@@ -156,19 +160,19 @@ static void shading_cost(const char *name, int w, int reps, shade_cost *sc)
     sc->diffuse_ns = median(td, reps), sc->alf_ns = median(ta, reps), sc->alf_build_ms = median(tb, reps);
     sc->nvis = nv, sc->nlit = nl;
     free(vis), free(lit), free(out);
-    eng_gbuffer_destroy(gb);
+    glue_beam_free(&b);
+    eng_renderer_destroy(rd);
 }
 
 /* The wavy mesh's receivers' box over 16 frames of its animation, grown by
  * the surface's full vertical excursion (the sum of the wave amplitudes). */
-static int wavy_box(const eng_scene *es, const beam *b, int w, double lo[3], double hi[3])
+static int wavy_box(eng_scene *es, eng_renderer *r, const beam *b, int w, double lo[3], double hi[3])
 {
     for (int c = 0; c < 3; c++) lo[c] = INFINITY, hi[c] = -INFINITY;
     for (int fr = 0; fr < 16; fr++) {
-        eng_gbuffer *gb = glue_gbuffer(es, w, w, fr / 30.0);
+        const eng_gbuffer *gb = glue_gbuffer(r, es, w, w, fr / 30.0);
         if (!gb) return -1;
         gbuffer_lit(gb, b, NULL, NULL, NULL, lo, hi);
-        eng_gbuffer_destroy(gb);
     }
     double amp = 0;
     for (int i = 0; i < es->meshes[0].wavy.nwaves; i++) amp += fabs(es->meshes[0].wavy.waves[i].amp);
@@ -204,12 +208,19 @@ static double wavy_cached_ms(int w, int reps, double *err_out, double *gbuf_ms, 
     if (eng_scene_builtin("wavy", NULL, &es, &ee)) return NAN;
     beam b;
     glue_beam_make(&es, &b);
+    eng_renderer *rd = glue_renderer();
     double lo[3], hi[3];
-    if (wavy_box(&es, &b, w, lo, hi)) return NAN;
+    if (wavy_box(&es, rd, &b, w, lo, hi)) {
+        glue_beam_free(&b), eng_renderer_destroy(rd);
+        return NAN;
+    }
     alf_gather *g;
     alf_error ae;
     double tb0 = now();
-    if (gather_over(&es, ALF_METHOD_TABLE, lo, hi, &g, &ae)) return NAN;
+    if (gather_over(&es, ALF_METHOD_TABLE, lo, hi, &g, &ae)) {
+        glue_beam_free(&b), eng_renderer_destroy(rd);
+        return NAN;
+    }
     double tbuild = 1e3 * (now() - tb0);
     bench_scene s;
     memset(&s, 0, sizeof s);
@@ -218,7 +229,7 @@ static double wavy_cached_ms(int w, int reps, double *err_out, double *gbuf_ms, 
     double t[MAXREP], tg[MAXREP], err = 0;
     for (int r = 0; r < reps; r++) {
         double tm = (20 + r) / 30.0, t0 = now();
-        eng_gbuffer *gb = glue_gbuffer(&es, w, w, tm);
+        const eng_gbuffer *gb = glue_gbuffer(rd, &es, w, w, tm);
         if (!gb) break;
         tg[r] = 1e3 * (now() - t0);
 #pragma omp parallel for schedule(dynamic, 1024)
@@ -231,8 +242,9 @@ static double wavy_cached_ms(int w, int reps, double *err_out, double *gbuf_ms, 
         }
         t[r] = 1e3 * (now() - t0);
         if (r == 0) err = wavy_error(&s, gb, &b, irr); /* this frame against the Fresnel reference */
-        eng_gbuffer_destroy(gb);
     }
+    glue_beam_free(&b);
+    eng_renderer_destroy(rd);
     snprintf(why, wl, "table built once over 16 frames' receivers in %.0f ms; %s", tbuild, alf_gather_plan(g)->reason);
     alf_gather_destroy(g);
     free(irr);
