@@ -7,7 +7,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
 
 static const char prog[] = "alf-render";
 
@@ -28,6 +27,8 @@ static void usage(FILE *f)
           "  --frames N              render N frames of the animation (time step 1/30 s)\n"
           "  --out-pattern PAT       printf pattern for frame files, e.g. 'f%04d.png'\n"
           "  --explain               print the planner's choices and reasons\n"
+          "  --quiet                 no progress on stderr (shown for work over a second)\n"
+          "  --max-memory MB         refuse a render needing more (default: half the machine's memory)\n"
           "Gather:\n"
           "  --method M              brute (the paper's 2D loop), separable, table (default)\n"
           "  --samples auto|N        occluder samples per axis (default: the planner's)\n"
@@ -41,7 +42,9 @@ static void usage(FILE *f)
           "Scene overrides (built-in scenes):\n",
           f);
     cli_override_help(f);
-    fputs("Exit status: 0 on success, 2 on bad flags or a bad scene file (no file written).\n", f);
+    fputs("Exit status: 0 on success, 2 on bad flags, a bad scene file or a render over the memory cap,\n"
+          "1 when a file cannot be written (no file written in each case); 130 or 143 when SIGINT or\n"
+          "SIGTERM stopped it (frames finished before stay, the one under way is not written).\n", f);
 }
 
 /* A pattern must hold exactly one integer conversion. */
@@ -104,8 +107,8 @@ static void explain_frame(const eng_scene *s, const alf_spectrum_choice *wl, con
 
 typedef struct options {
     const char *scene, *out, *pfm, *pattern;
-    int w, h, frames, method, samples, explain, tonemap, scene_flags, levels;
-    double exposure, tol, log_range;
+    int w, h, frames, method, samples, explain, tonemap, scene_flags, levels, quiet;
+    double exposure, tol, log_range, max_mb;
     eng_scene_overrides ov;
 } options;
 
@@ -138,6 +141,7 @@ static int parse_flag(void *ctx, const char *f, const char *v)
         else if (!strcmp(v, "log")) o->tonemap = ENG_TONE_LOG;
         else return !cli_fail(prog, "--tonemap must be exposure or log, got '%s'", v);
     } else if (!strcmp(f, "--log-range")) return cli_num(prog, f, v, 0.1, 20, &o->log_range);
+    else if (!strcmp(f, "--max-memory")) return cli_num(prog, f, v, 1, 1e9, &o->max_mb);
     else return !cli_fail(prog, "unknown flag '%s' (see --help)", f);
     return 1;
 }
@@ -158,8 +162,10 @@ static int check_args(const options *o)
 
 static int toggle(void *ctx, const char *f)
 {
-    if (strcmp(f, "--explain")) return 0;
-    ((options *)ctx)->explain = 1;
+    options *o = ctx;
+    if (!strcmp(f, "--explain")) o->explain = 1;
+    else if (!strcmp(f, "--quiet")) o->quiet = 1;
+    else return 0;
     return 1;
 }
 
@@ -198,6 +204,66 @@ static int scene_build(const options *o, eng_scene *s)
     return 0;
 }
 
+/* The frame's progress: the frames before it and its own share. */
+typedef struct render_progress {
+    cli_progress bar;
+    int k, frames;
+} render_progress;
+
+static int on_progress(void *user, double fraction)
+{
+    render_progress *p = user;
+    return cli_progress_update(&p->bar, (p->k + fraction) / p->frames);
+}
+
+/* Renders frame k and writes its files: 0, or the exit status. */
+static int render_one(const options *o, const eng_scene *s, const alf_spectrum_choice *wl, eng_frame *fr, int k,
+                      render_progress *pr)
+{
+    eng_error e;
+    eng_scene sk = *s;
+    sk.time = s->time + k / 30.0;
+    pr->k = k;
+    if (eng_frame_render(&sk, fr, &e)) {
+        cli_progress_end(&pr->bar);
+        if (e.code == ENG_ERR_CANCELLED) return 0; /* the caller reports the signal */
+        fprintf(stderr, "alf-render: %s\n", e.msg);
+        return 2;
+    }
+    char name[4096];
+    const char *png = o->out;
+    if (o->pattern) {
+        snprintf(name, sizeof name, o->pattern, k);
+        png = name;
+    }
+    if (eng_image_write_png(fr->png, png, &e)) {
+        cli_progress_end(&pr->bar);
+        fprintf(stderr, "alf-render: %s\n", e.msg);
+        return 1;
+    }
+    if (o->pfm && eng_frame_write_pfm(fr, o->pfm, &e)) {
+        remove(png); /* both or neither */
+        cli_progress_end(&pr->bar);
+        fprintf(stderr, "alf-render: %s\n", e.msg);
+        return 1;
+    }
+    if (pr->bar.shown && pr->bar.tty) fputc('\r', stderr);
+    printf("frame %d: %s\n", k, fr->summary);
+    if (o->explain) explain_frame(s, wl, fr, k);
+    fflush(stdout);
+    return 0;
+}
+
+/* The render's memory against the cap, before anything is allocated. */
+static int memory_check(const options *o, const eng_scene *s)
+{
+    double need = eng_scene_bytes(s), cap = o->max_mb > 0 ? o->max_mb * 1048576.0 : cli_memory_default();
+    if (need <= cap) return 0;
+    return cli_fail(prog, "%dx%d at %d wavelengths needs about %.0f MB, over the memory cap of %.0f MB%s", s->render.w,
+                    s->render.h, s->spectrum.n, need / 1048576.0, cap / 1048576.0,
+                    o->max_mb > 0 ? " (--max-memory)" : " (half this machine's memory; --max-memory to change it)");
+}
+
 int main(int argc, char **argv)
 {
     options o = {.frames = 1, .method = -1, .samples = -1, .tonemap = -1, .levels = -1,
@@ -205,60 +271,37 @@ int main(int argc, char **argv)
     eng_scene_overrides_init(&o.ov);
     int rc = parse_args(argc, argv, &o);
     if (rc >= 0) return rc;
-    const char *out = o.out, *pfm = o.pfm, *pattern = o.pattern;
-    int frames = o.frames;
-
     eng_scene s;
     eng_error e;
-    if (scene_build(&o, &s)) return 2;
+    if (scene_build(&o, &s) || memory_check(&o, &s)) return 2;
+    rc = 0;
+    cli_signals_catch();
+    render_progress pr = {.frames = o.frames};
+    cli_progress_begin(&pr.bar, prog, o.quiet);
 
     /* White light without a count: the planner's colour test picks it. */
     alf_spectrum_choice wl;
+    pr.bar.what = "choosing wavelengths";
     if (eng_scene_plan_wavelengths(&s, 0, &wl, &e)) return cli_fail(prog, "%s", e.msg);
-
+    if (memory_check(&o, &s)) return 2;
     eng_frame *fr;
     if (eng_frame_create(s.render.w, s.render.h, s.spectrum.n, &fr, &e)) {
         fprintf(stderr, "alf-render: %s\n", e.msg);
         return 1;
     }
-    int tty = isatty(2);
-    double t0 = s.time, az0 = s.source.pos[0];
-    (void)az0;
-    for (int k = 0; k < frames; k++) {
-        eng_scene sk = s;
-        sk.time = t0 + k / 30.0;
-        if (eng_frame_render(&sk, fr, &e)) {
-            fprintf(stderr, "alf-render: %s\n", e.msg);
-            eng_frame_destroy(fr);
-            return 2;
-        }
-        char name[4096];
-        const char *png = out;
-        if (pattern) {
-            snprintf(name, sizeof name, pattern, k);
-            png = name;
-        }
-        if (eng_image_write_png(fr->png, png, &e)) {
-            fprintf(stderr, "alf-render: %s\n", e.msg);
-            eng_frame_destroy(fr);
-            return 1;
-        }
-        if (pfm && eng_frame_write_pfm(fr, pfm, &e)) {
-            remove(png); /* both or neither */
-            fprintf(stderr, "alf-render: %s\n", e.msg);
-            eng_frame_destroy(fr);
-            return 1;
-        }
-        printf("frame %d: %s\n", k, fr->summary);
-        if (o.explain) explain_frame(&s, &wl, fr, k);
-        fflush(stdout);
-        if (tty && frames > 1) {
-            int bar = 40 * (k + 1) / frames;
-            fprintf(stderr, "\r[%.*s%*s] %d/%d", bar, "########################################", 40 - bar, "", k + 1,
-                    frames);
-            if (k + 1 == frames) fputc('\n', stderr);
-        }
+    eng_frame_set_progress(fr, on_progress, &pr);
+    char what[64];
+    for (int k = 0; k < o.frames && !rc && !cli_signal_caught(); k++) {
+        snprintf(what, sizeof what, o.frames > 1 ? "frame %d of %d" : "rendering", k + 1, o.frames);
+        pr.bar.what = what;
+        rc = render_one(&o, &s, &wl, fr, k, &pr);
     }
+    cli_progress_end(&pr.bar);
     eng_frame_destroy(fr);
-    return 0;
+    if (!rc && cli_signal_caught()) {
+        fprintf(stderr, "alf-render: stopped by signal %d; the frame under way was not written\n",
+                cli_signal_status() - 128);
+        return cli_signal_status();
+    }
+    return rc;
 }

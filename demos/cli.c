@@ -3,10 +3,13 @@
 #include "eng_scene.h"
 #include <errno.h>
 #include <math.h>
+#include <signal.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
+#include <unistd.h>
 
 int cli_fail(const char *prog, const char *fmt, ...)
 {
@@ -251,4 +254,80 @@ int cli_args(const cli_spec *spec, int argc, char **argv)
         if (!spec->flag(spec->ctx, f, val)) return 2;
     }
     return -1;
+}
+
+/* ---------------------------------------------------- long work, stopping */
+
+/* The one piece of process state a signal handler may touch. */
+static volatile sig_atomic_t caught_signal;
+
+static void on_signal(int sig) { caught_signal = sig; }
+
+void cli_signals_catch(void)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+}
+
+int cli_signal_caught(void) { return caught_signal != 0; }
+
+int cli_signal_status(void) { return 128 + (caught_signal ? (int)caught_signal : SIGINT); }
+
+double cli_memory_default(void)
+{
+    long pages = sysconf(_SC_PHYS_PAGES), size = sysconf(_SC_PAGE_SIZE);
+    return pages > 0 && size > 0 ? 0.5 * (double)pages * (double)size : 4.0 * 1024 * 1024 * 1024;
+}
+
+static double wall(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+void cli_progress_begin(cli_progress *p, const char *prog, int quiet)
+{
+    memset(p, 0, sizeof *p);
+    p->prog = prog;
+    p->quiet = quiet;
+    p->tty = isatty(2);
+    p->t0 = p->last = wall();
+    p->last_decile = -1;
+}
+
+/* Shown once the work is half a second old and not nearly done: the first
+ * update of anything that takes over a second comes within one. */
+int cli_progress_update(cli_progress *p, double fraction)
+{
+    if (caught_signal) return 1;
+    if (p->quiet) return 0;
+    double now = wall(), el = now - p->t0;
+    if (!p->shown && (el < 0.5 || fraction >= 0.999)) return 0;
+    double eta = fraction > 0 ? el * (1 - fraction) / fraction : NAN;
+    int decile = (int)floor(10 * fraction);
+    if (p->tty) {
+        if (p->shown && now - p->last < 0.1 && fraction < 1) return 0;
+        int bar = (int)(30 * fraction);
+        fprintf(stderr, "\r%s: %s [%.*s%*s] %3.0f%%  %.1f s, ETA %.1f s ", p->prog, p->what ? p->what : "",
+                bar, "##############################", 30 - bar, "", 100 * fraction, el, isfinite(eta) ? eta : 0.0);
+    } else {
+        if (decile <= p->last_decile) return 0;
+        fprintf(stderr, "%s: %s %d%% after %.1f s, ETA %.1f s\n", p->prog, p->what ? p->what : "", 10 * decile, el,
+                isfinite(eta) ? eta : 0.0);
+        p->last_decile = decile;
+    }
+    p->shown = 1;
+    p->last = now;
+    return 0;
+}
+
+void cli_progress_end(cli_progress *p)
+{
+    if (p->shown && p->tty && !p->quiet) fputc('\n', stderr);
+    p->shown = 0;
 }

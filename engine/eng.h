@@ -100,7 +100,8 @@ typedef enum eng_result {
     ENG_ERR_ALLOC,      /* out of memory, or a size larger than allowed (ALF_ERR_ALLOC) */
     ENG_ERR_UNSUPPORTED,/* a combination the optics do not model (ALF_ERR_UNSUPPORTED) */
     ENG_ERR_IO,         /* a file could not be opened, read, written or renamed */
-    ENG_ERR_PARSE       /* a malformed input file; msg names the file and line */
+    ENG_ERR_PARSE,      /* a malformed input file; msg names the file and line */
+    ENG_ERR_CANCELLED   /* a progress callback asked to stop (eng_frame_set_progress) */
 } eng_result;
 
 typedef struct eng_error {

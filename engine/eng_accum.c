@@ -254,8 +254,9 @@ eng_result eng_accum_step(eng_accum *a, const eng_scene *s, long budget, int tem
     a->cur = 1 - a->cur;
     if (planned) f->plan = info.plan;
     a->r->surface.prefilled = a->lit;
-    eng_shade_tiles(&eng_shader_surface, a->r, s, f);
+    eng_result cancel = eng_shade_tiles(&eng_shader_surface, a->r, s, f);
     a->r->surface.prefilled = NULL;
+    if (cancel) return eng_fail(err, cancel, "%s: accumulation step cancelled", s->name);
     eng_frame_resolve(s, f);
     double t2 = omp_get_wtime();
     f->ms_gbuffer = 1e3 * (t1 - t0);

@@ -2,10 +2,13 @@
 #ifndef _POSIX_C_SOURCE
 #define _POSIX_C_SOURCE 200809L
 #endif
+/* realpath and strdup: POSIX 2008 with the XSI part */
+#define _XOPEN_SOURCE 700
 #include "eng_internal.h"
 #include "alf.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -19,6 +22,7 @@ const char *eng_result_str(eng_result r)
     if (r >= ENG_OK && r <= ENG_ERR_UNSUPPORTED) return alf_result_str((alf_result)r);
     if (r == ENG_ERR_IO) return "input/output error";
     if (r == ENG_ERR_PARSE) return "malformed input file";
+    if (r == ENG_ERR_CANCELLED) return "cancelled";
     return "unknown result";
 }
 
@@ -56,23 +60,37 @@ int eng_grow(void **p, size_t *cap, size_t need, size_t size)
 
 eng_result eng_tmpfile_open(eng_tmpfile *t, const char *path, eng_error *err)
 {
-    t->tmp = NULL;
+    t->tmp = t->dest = NULL;
     t->fp = NULL;
     if (!path || !*path)
         return eng_fail(err, ENG_ERR_PARAM, "output path is empty");
-    size_t n = strlen(path);
+    struct stat st, lst;
+    if (stat(path, &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode)) {
+        t->fp = fopen(path, "wb");
+        if (!t->fp)
+            return eng_fail(err, ENG_ERR_IO, "cannot open '%s': %s", path, strerror(errno));
+        return ENG_OK;
+    }
+    /* A link to a regular file: replace the file, keep the link. */
+    t->dest = lstat(path, &lst) == 0 && S_ISLNK(lst.st_mode) ? realpath(path, NULL) : NULL;
+    if (!t->dest && !(t->dest = strdup(path)))
+        return eng_fail(err, ENG_ERR_ALLOC, "out of memory for a file name");
+    size_t n = strlen(t->dest);
     t->tmp = malloc(n + 8);
-    if (!t->tmp)
+    if (!t->tmp) {
+        free(t->dest);
+        t->dest = NULL;
         return eng_fail(err, ENG_ERR_ALLOC, "out of memory for a temporary name");
-    memcpy(t->tmp, path, n);
+    }
+    memcpy(t->tmp, t->dest, n);
     memcpy(t->tmp + n, ".XXXXXX", 8);
     /* mkstemp: a fresh name in the destination's directory, so rename is atomic. */
     int fd = mkstemp(t->tmp);
     if (fd < 0) {
         eng_result r = eng_fail(err, ENG_ERR_IO, "cannot create a temporary file for '%s': %s",
                                 path, strerror(errno));
-        free(t->tmp);
-        t->tmp = NULL;
+        free(t->tmp), free(t->dest);
+        t->tmp = t->dest = NULL;
         return r;
     }
     /* mkstemp makes the file 0600; an image is meant to be readable. The umask
@@ -83,8 +101,8 @@ eng_result eng_tmpfile_open(eng_tmpfile *t, const char *path, eng_error *err)
         eng_result r = eng_fail(err, ENG_ERR_IO, "cannot open '%s': %s", t->tmp, strerror(errno));
         close(fd);
         unlink(t->tmp);
-        free(t->tmp);
-        t->tmp = NULL;
+        free(t->tmp), free(t->dest);
+        t->tmp = t->dest = NULL;
         return r;
     }
     return ENG_OK;
@@ -100,16 +118,17 @@ eng_result eng_tmpfile_close(eng_tmpfile *t, const char *path, int ok, eng_error
         ok = 0, r = eng_fail(err, ENG_ERR_IO, "cannot write '%s': %s", path, strerror(errno));
     if (fclose(fp) != 0 && ok)
         ok = 0, r = eng_fail(err, ENG_ERR_IO, "cannot close '%s': %s", path, strerror(errno));
-    if (ok && rename(t->tmp, path) != 0)
-        ok = 0, r = eng_fail(err, ENG_ERR_IO, "cannot rename '%s' to '%s': %s", t->tmp, path,
+    if (t->tmp && ok && rename(t->tmp, t->dest) != 0)
+        ok = 0, r = eng_fail(err, ENG_ERR_IO, "cannot rename '%s' to '%s': %s", t->tmp, t->dest,
                              strerror(errno));
     if (!ok) {
-        unlink(t->tmp);
+        if (t->tmp)
+            unlink(t->tmp);
         if (r == ENG_OK)
             r = ENG_ERR_IO;     /* the caller's failure: its message stands */
     }
-    free(t->tmp);
-    t->tmp = NULL;
+    free(t->tmp), free(t->dest);
+    t->tmp = t->dest = NULL;
     t->fp = NULL;
     return r;
 }

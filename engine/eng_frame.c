@@ -39,19 +39,51 @@ void eng_frame_destroy(eng_frame *f)
     free(f);
 }
 
-void eng_shade_tiles(const eng_shader *sh, eng_renderer *r, const eng_scene *s, eng_frame *f)
+void eng_frame_set_progress(eng_frame *f, int (*fn)(void *user, double fraction), void *user)
+{
+    f->progress = fn;
+    f->progress_user = user;
+}
+
+/* The caller's progress as tiles finish; 1 once it asked to stop. */
+static int tile_done(eng_frame *f, int *done, int *stop, int count)
+{
+    int d, s;
+#pragma omp atomic capture
+    d = ++*done;
+#pragma omp atomic read
+    s = *stop;
+    if (s || !f->progress || (d % (count / 64 + 1) && d != count)) return s;
+#pragma omp critical(eng_frame_progress)
+    if (!*stop && f->progress(f->progress_user, (double)d / count)) {
+#pragma omp atomic write
+        *stop = 1;
+    }
+#pragma omp atomic read
+    s = *stop;
+    return s;
+}
+
+eng_result eng_shade_tiles(const eng_shader *sh, eng_renderer *r, const eng_scene *s, eng_frame *f)
 {
     eng_tile_grid grid = r->gb->grid;
     /* per tile, summed in tile order after the parallel pass (out of
      * memory: shaded all the same, counted as nothing) */
     eng_shade_stats *st = eng_grow((void **)&r->stats, &r->nstats, (size_t)grid.count, sizeof *r->stats) ? r->stats : NULL;
     eng_shade_stats spare;
+    int done = 0, stop = 0;
 #pragma omp parallel for schedule(dynamic, 1) private(spare)
     for (int t = 0; t < grid.count; t++) {
+        int halt;
+#pragma omp atomic read
+        halt = stop;
+        if (halt) continue;
         eng_shade_stats *ts = st ? &st[t] : &spare;
         *ts = (eng_shade_stats){0, 0, {0, 0}, INFINITY};
         sh->tile(r, s, f, eng_tile_grid_rect(&grid, t), ts);
+        tile_done(f, &done, &stop, grid.count);
     }
+    if (stop) return ENG_ERR_CANCELLED;
     eng_shade_stats sum = {0, 0, {0, 0}, INFINITY};
     for (int t = 0; st && t < grid.count; t++) {
         sum.lit += st[t].lit, sum.filtered += st[t].filtered;
@@ -61,6 +93,7 @@ void eng_shade_tiles(const eng_shader *sh, eng_renderer *r, const eng_scene *s, 
     f->lit = sum.lit, f->filtered = sum.filtered;
     f->filter_points[0] = sum.points[0], f->filter_points[1] = sum.points[1];
     f->fringe_pixels = sum.filtered ? sum.fringe : 0;
+    return ENG_OK;
 }
 
 void eng_frame_resolve(const eng_scene *s, eng_frame *f)
@@ -140,7 +173,7 @@ eng_result eng_frame_render(const eng_scene *s, eng_frame *f, eng_error *err)
     double t1 = omp_get_wtime();
     const eng_shader *sh = shader_of(s);
     if ((r = sh->prepare(f->renderer, s, f, err))) return r;
-    eng_shade_tiles(sh, f->renderer, s, f);
+    if (eng_shade_tiles(sh, f->renderer, s, f)) return eng_fail(err, ENG_ERR_CANCELLED, "%s: render cancelled", s->name);
     eng_frame_resolve(s, f);
     double t2 = omp_get_wtime();
     f->ms_gbuffer = 1e3 * (t1 - t0);
@@ -171,3 +204,14 @@ eng_result eng_frame_write_pfm(const eng_frame *f, const char *path, eng_error *
     return r;
 }
 
+
+double eng_scene_bytes(const eng_scene *s)
+{
+    double px = (double)s->render.w * s->render.h, nl = s->spectrum.n;
+    /* frame: irradiance, linear rgb, 8-bit image; G-buffer: position,
+     * normal, albedo, id, depth; the shader's two masks; bins and lines */
+    double frame = px * (4 * nl + 12 + 3), gbuf = px * (24 + 12 + 12 + 4 + 4), masks = 2 * px;
+    double shadow = s->shadows ? (double)ENG_SHADOW_SIZE * ENG_SHADOW_SIZE * (4 + 4) : 0;
+    double lines = (double)(s->render.w + s->render.h) * (2 + nl) * 8;
+    return frame + gbuf + masks + shadow + lines;
+}

@@ -22,9 +22,13 @@ eng_result eng_fail(eng_error *err, eng_result code, const char *fmt, ...)
  * Returns 0 on overflow or out of memory, leaving *p and *cap untouched. */
 int eng_grow(void **p, size_t *cap, size_t need, size_t size);
 
-/* Writes through a temporary file beside `path`, renamed over it on success. */
+/* Writes through a temporary file beside `path` (beside the file it links
+ * to, for a symbolic link), renamed over it on success. A path that names a
+ * device or a pipe (/dev/stdout, /dev/full) is written directly: there is
+ * nothing to rename, and its write errors are reported as any other. */
 typedef struct eng_tmpfile {
-    char *tmp;      /* temporary name (malloc'd) */
+    char *tmp;      /* temporary name (malloc'd); NULL when writing straight to a device */
+    char *dest;     /* what the temporary is renamed to: the path, or the file its link names */
     void *fp;       /* FILE * */
 } eng_tmpfile;
 eng_result eng_tmpfile_open(eng_tmpfile *t, const char *path, eng_error *err);

@@ -189,6 +189,8 @@ typedef struct eng_frame {
     int gathers_reused;     /* of this render's gathers, how many the frame kept from its last */
     int gathers_planned;    /* and how many it planned afresh */
     struct eng_renderer *renderer;  /* what the frame keeps between renders (see eng_frame_render) */
+    int (*progress)(void *user, double fraction);  /* see eng_frame_set_progress */
+    void *progress_user;
 } eng_frame;
 
 eng_result eng_frame_create(int w, int h, int nl, eng_frame **out, eng_error *err);
@@ -200,6 +202,18 @@ void eng_frame_destroy(eng_frame *f);
  * coarse grid so small motions give the same box, replans nothing). Reuse
  * never changes a byte: the output equals a fresh frame's. */
 eng_result eng_frame_render(const eng_scene *s, eng_frame *f, eng_error *err);
+/* Progress of a render: fn(user, fraction done in [0, 1]) is called from
+ * the rendering thread (never two at once) as the shading pass finishes
+ * tiles, at most every 1/64 of the frame. A nonzero return asks the
+ * render to stop: the tiles not yet begun are skipped and eng_frame_render
+ * returns ENG_ERR_CANCELLED, the frame's images then incomplete. fn NULL
+ * removes it. Progress never changes a pixel. */
+void eng_frame_set_progress(eng_frame *f, int (*fn)(void *user, double fraction), void *user);
+/* Bytes a render of s allocates for its frame, G-buffer, rasteriser bins,
+ * masks and shadow map (the gathers' samples and tables come on top; alf's
+ * caps bound them): what a program checks against a memory cap before it
+ * creates the frame. */
+double eng_scene_bytes(const eng_scene *s);
 /* Raw PFM: 'Pf' of the irradiance for one wavelength, else 'PF' linear sRGB. */
 eng_result eng_frame_write_pfm(const eng_frame *f, const char *path, eng_error *err);
 

@@ -95,8 +95,9 @@ eng_result eng_lens_choose(const eng_scene *s, double lo, double hi, double max_
                            eng_error *err);
 
 /* Runs shader tile over every tile of the G-buffer, one OpenMP task each,
- * and sums the tiles' stats in tile order into f. */
-void eng_shade_tiles(const eng_shader *sh, eng_renderer *r, const eng_scene *s, eng_frame *f);
+ * and sums the tiles' stats in tile order into f; reports progress. */
+/* ENG_ERR_CANCELLED when the frame's progress callback asked to stop. */
+eng_result eng_shade_tiles(const eng_shader *sh, eng_renderer *r, const eng_scene *s, eng_frame *f);
 /* Spectrum to linear sRGB to the tone-mapped 8-bit image; the summary line. */
 void eng_frame_resolve(const eng_scene *s, eng_frame *f);
 void eng_frame_summarise(const eng_scene *s, eng_frame *f);

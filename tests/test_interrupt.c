@@ -1,0 +1,165 @@
+/* test_interrupt.c - long work as a user meets it (issue 13): alf-render
+ * refuses a render over its memory cap before allocating it, reports a
+ * write error with the path, shows progress on long frames (and not with
+ * --quiet), and stops on SIGINT and SIGTERM with 130 and 143 and no
+ * partial file. The programs are those of the build this test is in
+ * (build/tests/.. or build/san/tests/..). No timing is asserted. */
+#include "check.h"
+#include <errno.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+static char bin[512];
+
+static int exists(const char *p)
+{
+    struct stat st;
+    return lstat(p, &st) == 0;
+}
+
+/* Runs a shell command; its exit status, stderr into err (the last
+ * 4 KiB). */
+static int run(const char *cmd, char *err, size_t n)
+{
+    char full[2048];
+    snprintf(full, sizeof full, "%s 2> build/test_interrupt.err > build/test_interrupt.out", cmd);
+    int rc = system(full);
+    FILE *f = fopen("build/test_interrupt.err", "r");
+    size_t got = f ? fread(err, 1, n - 1, f) : 0;
+    err[got] = 0;
+    if (f) fclose(f);
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : 128 + WTERMSIG(rc);
+}
+
+static void memory_cap(void)
+{
+    char cmd[1024], err[4096];
+    remove("build/ti_big.png");
+    snprintf(cmd, sizeof cmd, "%s/alf-render young --res 4096x4096 --max-memory 10 -o build/ti_big.png", bin);
+    int rc = run(cmd, err, sizeof err);
+    /* the estimate: 4096^2 pixels of 1 wavelength, about 74 bytes a pixel */
+    double mb = 0, cap = 0;
+    const char *at = strstr(err, "needs about ");
+    if (at) sscanf(at, "needs about %lf MB, over the memory cap of %lf MB", &mb, &cap);
+    char what[256];
+    snprintf(what, sizeof what, "exit %d, estimate %.0f MB, cap %.0f MB, file %s", rc, mb, cap,
+             exists("build/ti_big.png") ? "WRITTEN" : "absent");
+    check_true("--max-memory 10 at 4096x4096: refused before allocating", rc == 2 && cap == 10 &&
+               mb > 1000 && mb < 1500 && !exists("build/ti_big.png"), what);
+    snprintf(cmd, sizeof cmd, "%s/alf-render young --res 64x64 --max-memory 0 -o build/ti_big.png", bin);
+    rc = run(cmd, err, sizeof err);
+    check_true("--max-memory 0: bad value, named", rc == 2 && strstr(err, "--max-memory") && !exists("build/ti_big.png"),
+               err);
+}
+
+static void write_error(void)
+{
+    char cmd[1024], err[4096];
+    remove("build/ti_full.png");
+    if (symlink("/dev/full", "build/ti_full.png")) {
+        check_true("symlink to /dev/full", 0, strerror(errno));
+        return;
+    }
+    snprintf(cmd, sizeof cmd, "%s/alf-render young --res 32x32 -o build/ti_full.png", bin);
+    int rc = run(cmd, err, sizeof err);
+    check_true("a full disk (/dev/full): exit 1, the path named", rc == 1 && strstr(err, "build/ti_full.png") &&
+               strstr(err, "No space left"), err);
+    remove("build/ti_full.png");
+    /* a link to a regular file: the file is replaced, the link kept */
+    FILE *f = fopen("build/ti_real.png", "w");
+    if (f) fputs("old", f), fclose(f);
+    remove("build/ti_link.png");
+    int ok = !symlink("ti_real.png", "build/ti_link.png");
+    snprintf(cmd, sizeof cmd, "%s/alf-render young --res 32x32 -o build/ti_link.png", bin);
+    rc = ok ? run(cmd, err, sizeof err) : -1;
+    struct stat lst, st;
+    ok = ok && rc == 0 && !lstat("build/ti_link.png", &lst) && S_ISLNK(lst.st_mode) && !stat("build/ti_real.png", &st) &&
+         st.st_size > 100;
+    check_true("a link to a file: the file rewritten, the link kept", ok, ok ? "link kept, file a PNG" : err);
+    remove("build/ti_link.png"), remove("build/ti_real.png");
+}
+
+/* The 2048^2 box room: a few seconds, long enough for progress. */
+static void progress(void)
+{
+    char cmd[1024], err[8192];
+    snprintf(cmd, sizeof cmd, "%s/alf-render box --res 2048x2048 -o build/ti_box.png", bin);
+    int rc = run(cmd, err, sizeof err);
+    int lines = 0;
+    for (const char *p = err; (p = strstr(p, "% after ")); p++) lines++;
+    char what[128];
+    snprintf(what, sizeof what, "exit %d, %d progress lines (one per tenth, at most 11)", rc, lines);
+    check_true("a long frame, stderr not a terminal: progress by tenths", rc == 0 && lines >= 2 && lines <= 11 &&
+               strstr(err, "100%"), what);
+    snprintf(cmd, sizeof cmd, "%s/alf-render box --res 2048x2048 --quiet -o build/ti_box.png", bin);
+    rc = run(cmd, err, sizeof err);
+    check_true("--quiet: nothing on stderr", rc == 0 && err[0] == 0, err[0] ? err : "empty");
+    remove("build/ti_box.png");
+}
+
+/* Starts a long render, signals it once its progress shows it rendering,
+ * and returns its exit status. */
+static int interrupted(int sig, const char *out)
+{
+    char cmd[1024];
+    remove(out);
+    snprintf(cmd, sizeof cmd, "exec %s/alf-render box --res 4096x4096 --frames 3 --out-pattern '%s' 2> build/ti_sig.err",
+             bin, out);
+    pid_t pid = fork();
+    if (pid == 0) {
+        execl("/bin/sh", "sh", "-c", cmd, (char *)NULL);
+        _exit(127);
+    }
+    /* wait for the first progress line: the render is under way */
+    for (int i = 0; i < 6000; i++) {
+        FILE *f = fopen("build/ti_sig.err", "r");
+        char buf[512] = "";
+        size_t got = f ? fread(buf, 1, sizeof buf - 1, f) : 0;
+        buf[got] = 0;
+        if (f) fclose(f);
+        if (strstr(buf, "% after")) break;
+        struct timespec ts = {0, 10000000};
+        nanosleep(&ts, NULL);
+    }
+    kill(pid, sig);
+    int st;
+    waitpid(pid, &st, 0);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+}
+
+static void signals(void)
+{
+    static const struct { int sig, want; const char *name; } cases[] = {{SIGINT, 130, "SIGINT"}, {SIGTERM, 143, "SIGTERM"}};
+    for (int q = 0; q < 2; q++) {
+        int rc = interrupted(cases[q].sig, "build/ti_sig%d.png");
+        int partial = exists("build/ti_sig0.png.tmp") || exists("build/ti_sig0.png") || exists("build/ti_sig1.png");
+        char name[96], what[128];
+        snprintf(name, sizeof name, "%s during a long frame: exit %d, no file", cases[q].name, cases[q].want);
+        snprintf(what, sizeof what, "exit %d, %s", rc, partial ? "a frame file exists" : "no frame file");
+        check_true(name, rc == cases[q].want && !partial, what);
+        remove("build/ti_sig0.png"), remove("build/ti_sig1.png"), remove("build/ti_sig2.png");
+    }
+}
+
+int main(int argc, char **argv)
+{
+    (void)argc;
+    /* build/tests/test_interrupt -> build */
+    snprintf(bin, sizeof bin, "%s", argv[0]);
+    char *slash = strrchr(bin, '/');
+    if (slash) *slash = 0;
+    slash = strrchr(bin, '/');
+    if (slash) *slash = 0;
+    else snprintf(bin, sizeof bin, "build");
+    memory_cap();
+    write_error();
+    progress();
+    signals();
+    return check_summary("test_interrupt");
+}
