@@ -3,14 +3,14 @@ CC       ?= cc
 CFLAGS   ?= -std=c11 -O2 -g -march=x86-64-v3 -Wall -Wextra
 CPPFLAGS += -D_POSIX_C_SOURCE=200809L -Ialf -Iengine -I/usr/include/stb
 OMPFLAGS ?= -fopenmp
-LDLIBS_CORE = -lfftw3 -ljansson -lm
+LDLIBS_CORE = -ltinyexr -lfftw3 -ljansson -lm
 SDL_CFLAGS = $(shell pkg-config --cflags sdl2 SDL2_ttf 2>/dev/null)
 SDL_LIBS   = $(shell pkg-config --libs sdl2 SDL2_ttf 2>/dev/null)
 PREFIX   ?= /usr/local
 
 # Debian 12 packages this project builds and runs with.
 PKGS = gcc make pkg-config libcglm-dev libstb-dev libfftw3-dev libjansson-dev \
-       libsdl2-dev libsdl2-ttf-dev fonts-dejavu-core gnuplot-nox xvfb xauth
+       libsdl2-dev libsdl2-ttf-dev fonts-dejavu-core gnuplot-nox xvfb xauth libtinyexr-dev
 
 B = build
 ALF_SRC  = $(wildcard alf/*.c)

@@ -23,6 +23,8 @@ static void usage(FILE *f)
           "  -o, --output FILE       PNG (tone-mapped, sRGB)\n"
           "  --pfm FILE              raw linear PFM: 'Pf' irradiance for one wavelength (point\n"
           "                          samples at pixel centres), else 'PF' linear sRGB\n"
+          "  --exr FILE              linear OpenEXR, 32-bit float: Y irradiance for one wavelength,\n"
+          "                          else RGB linear sRGB (the PFM's numbers)\n"
           "  --res WxH               resolution (default 512x512)\n"
           "  --frames N              render N frames of the animation (time step 1/30 s)\n"
           "  --out-pattern PAT       printf pattern for frame files, e.g. 'f%04d.png'\n"
@@ -106,7 +108,7 @@ static void explain_frame(const eng_scene *s, const alf_spectrum_choice *wl, con
 }
 
 typedef struct options {
-    const char *scene, *out, *pfm, *pattern;
+    const char *scene, *out, *pfm, *exr, *pattern;
     int w, h, frames, method, samples, explain, tonemap, scene_flags, levels, quiet;
     double exposure, tol, log_range, max_mb;
     eng_scene_overrides ov;
@@ -120,6 +122,7 @@ static int parse_flag(void *ctx, const char *f, const char *v)
     double x;
     if (!strcmp(f, "-o") || !strcmp(f, "--output")) o->out = v;
     else if (!strcmp(f, "--pfm")) o->pfm = v;
+    else if (!strcmp(f, "--exr")) o->exr = v;
     else if (!strcmp(f, "--out-pattern")) o->pattern = v;
     else if (!strcmp(f, "--res")) return cli_res(prog, v, ENG_MAX_DIM, &o->w, &o->h);
     else if (!strcmp(f, "--frames")) {
@@ -157,6 +160,8 @@ static int check_args(const options *o)
     if (o->out && !cli_ends_with(o->out, ".png")) return cli_fail(prog, "-o '%s' must name a .png file", o->out);
     if (o->pfm && !cli_ends_with(o->pfm, ".pfm")) return cli_fail(prog, "--pfm '%s' must name a .pfm file", o->pfm);
     if (o->pfm && o->frames > 1) return cli_fail(prog, "--pfm writes one frame; use it without --frames (got --frames)");
+    if (o->exr && !cli_ends_with(o->exr, ".exr")) return cli_fail(prog, "--exr '%s' must name a .exr file", o->exr);
+    if (o->exr && o->frames > 1) return cli_fail(prog, "--exr writes one frame; use it without --frames (got --frames)");
     return -1;
 }
 
@@ -241,8 +246,9 @@ static int render_one(const options *o, const eng_scene *s, const alf_spectrum_c
         fprintf(stderr, "alf-render: %s\n", e.msg);
         return 1;
     }
-    if (o->pfm && eng_frame_write_pfm(fr, o->pfm, &e)) {
-        remove(png); /* both or neither */
+    if ((o->pfm && eng_frame_write_pfm(fr, o->pfm, &e)) || (o->exr && eng_frame_write_exr(fr, o->exr, &e))) {
+        remove(png); /* all or none */
+        if (o->pfm && o->exr) remove(o->pfm);
         cli_progress_end(&pr->bar);
         fprintf(stderr, "alf-render: %s\n", e.msg);
         return 1;

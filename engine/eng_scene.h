@@ -214,6 +214,10 @@ void eng_frame_set_progress(eng_frame *f, int (*fn)(void *user, double fraction)
  * caps bound them): what a program checks against a memory cap before it
  * creates the frame. */
 double eng_scene_bytes(const eng_scene *s);
+/* OpenEXR, 32-bit float, lossless: channel Y of the irradiance for one
+ * wavelength, else B, G, R of the linear sRGB; the same numbers as the PFM
+ * below, top row first. Written whole or not at all. */
+eng_result eng_frame_write_exr(const eng_frame *f, const char *path, eng_error *err);
 /* Raw PFM: 'Pf' of the irradiance for one wavelength, else 'PF' linear sRGB. */
 eng_result eng_frame_write_pfm(const eng_frame *f, const char *path, eng_error *err);
 
