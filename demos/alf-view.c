@@ -79,8 +79,12 @@ static void usage(FILE *f)
           "                          per frame adapt to it\n"
           "  --budget-samples N      fixed work per frame instead: occluder samples per pixel\n"
           "                          per axis, 0: one refinement level per frame\n"
-          "  --method M              gather: separable (default; progressive), brute, table\n"
-          "                          (one-shot renders, no progressive refinement)\n"
+          "  --method M              gather: separable (default), brute, table (one-shot renders)\n"
+          "                          separable shows the planner's exact model (table, far field,\n"
+          "                          direct sums) every frame where it fits the budget, and refines\n"
+          "                          progressively (with temporal accumulation) where it does not;\n"
+          "                          the overlay says which, and the cost it found\n"
+          "  --progressive           always refine progressively (never the exact model)\n"
           "  --no-temporal           no history reuse under motion\n"
           "  --frames N              quit after N frames\n"
           "  --screenshot FILE.png   write the window (with the overlay) after frame\n"
@@ -92,6 +96,8 @@ static void usage(FILE *f)
           "  --script FILE           input events to replay (also in a window)\n"
           "  --dump-dir DIR          write DIR/frame0000.png ... (created if missing)\n"
           "  --budget-samples N      work per frame (default 0: one level)\n"
+          "                          headless decides exact or progressive by the plan's estimated\n"
+          "                          cost against --budget-ms (deterministic), a window by time\n"
           "Scene overrides (the first scene), as alf-render:\n",
           f);
     cli_override_help(f);
@@ -201,6 +207,8 @@ typedef struct scene_state {
     double ex_base;             /* the scene's exposure, or 1/peak when it was auto */
     double log_range;           /* 0: the scene's */
     double time;                /* animation time, s */
+    double tbase;               /* headless: time = tbase + tsteps / 30, as alf-render --frames has it */
+    long tsteps;
     int white;                  /* scene file: white light instead of the file's spectrum */
     int wl_planned;             /* white light: wl holds the planner's spectrum, chosen when it was switched on */
     alf_spectrum wl;
@@ -228,6 +236,15 @@ typedef struct view {
     double target_ms, cost_ms, over_ms; /* per sample, and the rest of a frame */
     double frame_ms, step_ms;   /* the last frame that stepped, and its step */
     long frame;
+    /* The exact model (the planner's: kept table, far field, closed form or
+     * direct sums), rendered whole every frame when it fits the budget;
+     * progressive refinement only where it does not. Decided per scene and
+     * wavelength count, by measured time in a window and by the plan's
+     * estimated cost headless (deterministic). */
+    int exact;                  /* the last step showed the exact model */
+    int no_exact;               /* --progressive: always refine */
+    int exact_known, exact_fits, exact_cur, exact_nl;
+    double exact_ms;            /* measured (window) or estimated (headless) */
     int quit, shot_request;
     int verbose;                /* windowed: print each stepped frame's status */
     char msg[320];
@@ -268,7 +285,8 @@ static void state_reset(scene_state *ss, const eng_scene_overrides *ov)
 static void state_init(scene_state *ss, const eng_scene *s)
 {
     ss->init = 1;
-    ss->time = s->time;
+    ss->time = ss->tbase = s->time;
+    ss->tsteps = 0;
     if (is_3d(s)) {
         const eng_camera *c = &s->camera;
         double d[3] = {c->eye[0] - c->target[0], c->eye[1] - c->target[1], c->eye[2] - c->target[2]};
@@ -635,6 +653,50 @@ static void budget_update(view *v, long n)
     v->budget = want < 1 ? 1 : (long)want;
 }
 
+/* Fixed costs of the plan's work, for a deterministic estimate of an exact
+ * frame: a direct sample is a transformer evaluation (a sine and a few
+ * products), a look-up a Catmull-Rom read of a table, and each visible pixel
+ * its G-buffer share and resolve. Measured on this project's 2-core
+ * machine (wavy 512^2: 7.8 ms G-buffer, 10.4 ms shading). */
+#define EST_NS_SAMPLE 6.0
+#define EST_NS_LOOKUP 4.0
+#define EST_NS_PIXEL 30.0
+
+/* Estimated ms of an exact frame from its plan: each lit pixel gathers both
+ * axes at its filter's points, each axis a look-up (table, far field) or a
+ * direct sum; every pixel pays the G-buffer and the resolve. */
+static double exact_estimate_ms(const eng_frame *f)
+{
+    const alf_axis_plan *ax[2] = {&f->plan.x, &f->plan.y};
+    double per = 0;
+    for (int k = 0; k < 2; k++) {
+        double pts = f->filter_points[k] > 1 ? f->filter_points[k] : 1;
+        int lookup = ax[k]->far_field || ax[k]->table_n > 0;
+        per += pts * (lookup ? EST_NS_LOOKUP : EST_NS_SAMPLE * (ax[k]->samples + ax[k]->points));
+    }
+    int nl = f->nl;
+    return 1e-6 * ((double)f->lit * nl * per + (double)f->w * f->h * EST_NS_PIXEL);
+}
+
+/* The exact model's frame into v->f: 1 when it fits the budget (shown, and
+ * used while the scene stays the same), 0 when the view refines instead. */
+static int view_exact(view *v, eng_error *e, eng_result *r)
+{
+    int same = v->exact_known && v->exact_cur == v->cur && v->exact_nl == v->s.spectrum.n;
+    if (same && !v->exact_fits) return 0;
+    eng_scene es = v->s;
+    es.render.method = ALF_METHOD_TABLE; /* the planner's model: a table, the far field or direct sums */
+    double t0 = now_ms();
+    if ((*r = eng_frame_render(&es, v->f, e))) return 1;
+    double ms = v->headless ? exact_estimate_ms(v->f) : now_ms() - t0;
+    v->exact_ms = ms;
+    v->exact_known = 1, v->exact_cur = v->cur, v->exact_nl = v->s.spectrum.n;
+    /* a window keeps the exact model while a frame fits; one over the
+     * budget hands the scene to progressive refinement */
+    v->exact_fits = ms <= v->target_ms;
+    return v->exact_fits || !same;
+}
+
 static eng_result view_step(view *v, eng_error *e)
 {
     eng_result r;
@@ -645,9 +707,17 @@ static eng_result view_step(view *v, eng_error *e)
     }
     double t0 = now_ms();
     v->stepped = 1;
-    if (v->s.render.method != ALF_METHOD_SEPARABLE) {
+    v->exact = 0;
+    int whole = v->s.render.method != ALF_METHOD_SEPARABLE;
+    r = ENG_OK;
+    if (!whole && !v->no_exact && view_exact(v, e, &r)) {
+        if (r) return r;
+        whole = v->exact = 1;
+    } else if (whole) {
         /* accumulation refines the separable gather only: others render whole */
         if ((r = eng_frame_render(&v->s, v->f, e))) return r;
+    }
+    if (whole) {
         v->step_ms = now_ms() - t0;
         v->progressive = 0;
         memset(&v->st, 0, sizeof v->st);
@@ -656,6 +726,7 @@ static eng_result view_step(view *v, eng_error *e)
         v->st.converged = v->st.reset = 1;
         v->did = v->st.samples_done;
         v->dirty = 0;
+        v->new_accum = 1; /* refinement, if it comes back, starts afresh */
         return ENG_OK;
     }
     if (v->new_accum || !v->acc) {
@@ -721,6 +792,28 @@ static int status_lines(const view *v, char lines[][STATUS_LEN], int max)
         snprintf(lines[n++], STATUS_LEN, "level %d/%d  samples %ld/%ld  %s%s%s", v->st.level, v->st.levels,
                  v->st.samples_done, v->st.samples_total, v->st.converged ? "converged" : "refining", hist,
                  v->temporal ? "" : "  (no temporal)");
+        if (v->exact_known)
+            snprintf(lines[n++], STATUS_LEN, "progressive: the exact frame takes %.0f ms %s > budget %.0f",
+                     v->exact_ms, v->headless ? "estimated" : "measured", v->target_ms);
+        else if (v->no_exact)
+            snprintf(lines[n++], STATUS_LEN, "progressive (--progressive)");
+    } else if (v->exact) {
+        const alf_plan *pl = v->f ? &v->f->plan : NULL;
+        char ax[2][40];
+        for (int k = 0; pl && k < 2; k++) {
+            const alf_axis_plan *a = k ? &pl->y : &pl->x;
+            if (a->far_field) snprintf(ax[k], sizeof ax[k], "far field");
+            else if (a->table_n > 0) snprintf(ax[k], sizeof ax[k], "table %dx%d", a->table_n, a->table_nz);
+            else snprintf(ax[k], sizeof ax[k], "%d samples", a->samples);
+        }
+        snprintf(lines[n++], STATUS_LEN, "%s%sEXACT: the planner's model, x %s, y %s", ms, *ms ? "  " : "",
+                 pl ? ax[0] : "-", pl ? ax[1] : "-");
+        if (v->exact_fits)
+            snprintf(lines[n++], STATUS_LEN, "converged: the exact frame every frame, %.1f ms %s <= budget %.0f",
+                     v->exact_ms, v->headless ? "estimated" : "measured", v->target_ms);
+        else
+            snprintf(lines[n++], STATUS_LEN, "converged: the exact frame, %.1f ms %s > budget %.0f: changes refine "
+                     "progressively", v->exact_ms, v->headless ? "estimated" : "measured", v->target_ms);
     } else {
         snprintf(lines[n++], STATUS_LEN, "%s%sone-shot %s: x %d y %d samples", ms, *ms ? "  " : "",
                  mname[s->render.method], v->f ? v->f->plan.x.samples : 0, v->f ? v->f->plan.y.samples : 0);
@@ -927,7 +1020,8 @@ static void view_events(view *v, const script_event *ev, FILE *rec)
             wheel += e.wheel.direction == SDL_MOUSEWHEEL_FLIPPED ? -e.wheel.y : e.wheel.y;
         } else if (e.type == ev_time_type && ev) {
             scene_state *ss = &v->ss[v->cur], before = *ss;
-            ss->time = ev[e.user.code].t;
+            ss->time = ss->tbase = ev[e.user.code].t;
+            ss->tsteps = 0;
             view_commit(v, &before, "time set");
         }
     }
@@ -945,8 +1039,16 @@ static void view_events(view *v, const script_event *ev, FILE *rec)
 static void view_advance(view *v, double dt)
 {
     if (v->paused || !is_animated(&v->s) || dt <= 0) return;
-    v->ss[v->cur].time += dt;
-    v->s.time = v->ss[v->cur].time;
+    scene_state *ss = &v->ss[v->cur];
+    if (v->headless) {
+        /* frame k at t0 + k / 30 to the bit, as alf-render --frames renders it */
+        ss->tsteps++;
+        ss->time = ss->tbase + ss->tsteps / 30.0;
+    } else {
+        ss->time += dt;
+        ss->tbase = ss->time, ss->tsteps = 0;
+    }
+    v->s.time = ss->time;
     v->dirty = 1;
 }
 
@@ -1232,6 +1334,7 @@ static int toggle(void *ctx, const char *f)
     args *a = ctx;
     if (!strcmp(f, "--headless")) a->o->headless = 1;
     else if (!strcmp(f, "--no-temporal")) a->v->temporal = 0;
+    else if (!strcmp(f, "--progressive")) a->v->no_exact = 1;
     else if (!strcmp(f, "--verbose")) a->v->verbose = 1;
     else return 0;
     return 1;

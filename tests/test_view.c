@@ -183,7 +183,7 @@ static void converges(void)
 {
     FILE *f = fopen(OUT "/empty.txt", "w");
     if (f) fputs("0 # nothing happens: a static scene\n", f), fclose(f);
-    int rc = run("rm -rf " OUT "/b && " VIEW " " YOUNG " --headless --frames 10 --script " OUT "/empty.txt --dump-dir " OUT
+    int rc = run("rm -rf " OUT "/b && " VIEW " " YOUNG " --progressive --headless --frames 10 --script " OUT "/empty.txt --dump-dir " OUT
                  "/b",
                  NULL);
     int rc2 = run("build/alf-render " YOUNG " --method separable --levels 4 -o " OUT "/full.png", NULL);
@@ -220,7 +220,7 @@ static void converges(void)
      * event: exact, unlike 15 steps of 1/30 s) */
     f = fopen(OUT "/still.txt", "w");
     if (f) fputs("0 time 0.5\n0 key Space\n", f), fclose(f);
-    rc = run("rm -rf " OUT "/bw && " VIEW " wavy --res 64x48 --headless --frames 8 --script " OUT "/still.txt --dump-dir " OUT
+    rc = run("rm -rf " OUT "/bw && " VIEW " wavy --res 64x48 --progressive --headless --frames 8 --script " OUT "/still.txt --dump-dir " OUT
              "/bw > " OUT "/bw.log",
              NULL);
     rc2 = run("build/alf-render wavy --res 64x48 --time 0.5 --method separable --levels 4 -o " OUT "/full_wavy.png", NULL);
