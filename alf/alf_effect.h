@@ -51,10 +51,12 @@
  * settled box changes.
  *
  * The beam ("beam culling"): the geometric shadow of the occluder's openings
- * along the source's rays, widened on each side by desc.beam_lobes (0: 10)
- * times lambda_max / a, a the narrowest opening of that axis (10 lambda / a
- * reaches the tenth side lobe, where sinc^2 is below 1e-3 of the peak), plus,
- * for a lens, the angle its aperture's edge is bent through (a / 2f). An axis
+ * along the source's rays, widened on each side at distance Z by the larger
+ * of Z desc.beam_lobes (0: 10) lambda_max / a, a the narrowest opening of
+ * that axis (10 lambda / a reaches the tenth side lobe, where sinc^2 is below
+ * 1e-3 of the peak), plus, for a lens, the angle its aperture's edge is bent
+ * through (a / 2f); and 5 sqrt(lambda_max Z), where a straight edge's
+ * near-zone fringes fall below 1e-3 of the incident light (alf_beam). An axis
  * without an opening (ALF_TX_OPEN, ideal pinholes) is not culled. A point
  * outside the beam gets exactly 0 at every wavelength and costs no gather.
  * desc.shade_all = 1 switches culling off: every point behind the occluder is
@@ -149,14 +151,19 @@ typedef struct alf_effect_desc {
 } alf_effect_desc;
 
 /* The beam, in the occluder frame: per axis the pattern's extent
- * [xlo, xhi] at the occluder and its spread (radians each side), the
- * central ray's slope th0, and zs the point source's distance (0: a plane
- * wave). alf_beam_contains says whether an occluder-frame point is inside;
- * an axis with cull[k] = 0 is not culled. */
+ * [xlo, xhi] at the occluder, the central ray's slope th0 and zs the point
+ * source's distance (0: a plane wave); at distance Z it is widened each side
+ * by alf_beam_widening, max(Z spread, edge sqrt(Z)): the far zone's side
+ * lobes to the beam_lobes-th (spread = beam_lobes lambda_max / narrowest
+ * opening, plus a lens's bending), or the near zone's edge waves to where
+ * they fall below 1e-3 of the incident light (edge = 5 sqrt(lambda_max)).
+ * alf_beam_contains says whether an occluder-frame point is inside; an axis
+ * with cull[k] = 0 is not culled. */
 typedef struct alf_beam {
     int cull[2];
-    double xlo[2], xhi[2], span[2], spread[2], th0[2], zs;
+    double xlo[2], xhi[2], span[2], spread[2], th0[2], zs, edge;
 } alf_beam;
+double alf_beam_widening(const alf_beam *b, int axis, double Z);
 int alf_beam_contains(const alf_beam *b, const double local[3]);
 
 /* What the effect holds now. */

@@ -12,6 +12,10 @@
 /* The beam reaches the tenth side lobe of the narrowest opening, where
  * sinc^2 is below 1e-3 of the peak. */
 #define EFFECT_BEAM_LOBES 10.0
+/* In the near zone the light past a straight edge falls as the Fresnel
+ * integrals' tail, I = lambda Z / (4 pi^2 x^2) of the incident at a
+ * distance x into the shadow: below 1e-3 beyond x = 5 sqrt(lambda Z). */
+#define EFFECT_EDGE_REACH 5.0
 #define EFFECT_EVALS_ONE_SHOT 16
 #define EFFECT_EVALS_PROGRESSIVE 256
 /* Moving receivers: a quarter more angle than seen. */
@@ -52,13 +56,20 @@ static void to_local(const alf_effect *e, const double p[3], double loc[3])
     loc[0] = dot3(d, e->u), loc[1] = dot3(d, e->v), loc[2] = dot3(d, e->n);
 }
 
+double alf_beam_widening(const alf_beam *b, int k, double Z)
+{
+    /* the far zone's lobes, or the near zone's edge waves, whichever reach further */
+    return fmax(Z * b->spread[k], b->edge * sqrt(Z));
+}
+
 int alf_beam_contains(const alf_beam *b, const double p[3])
 {
     if (!isfinite(p[0]) || !isfinite(p[1]) || !isfinite(p[2]) || !(p[2] > 0.0)) return 0;
     for (int k = 0; k < 2; k++) {
         if (!b->cull[k]) continue;
         double grow = b->zs > 0.0 ? 1.0 + p[2] / b->zs : 1.0, c = p[k] - b->th0[k] * p[2];
-        if (c < b->xlo[k] * grow - p[2] * b->spread[k] || c > b->xhi[k] * grow + p[2] * b->spread[k]) return 0;
+        double wide = alf_beam_widening(b, k, p[2]);
+        if (c < b->xlo[k] * grow - wide || c > b->xhi[k] * grow + wide) return 0;
     }
     return 1;
 }
@@ -122,6 +133,7 @@ static alf_result setup_axis(alf_effect *e, int k, const alf_tx_desc *td, double
     b->cull[k] = feat > 0.0 && lo <= hi;
     b->xlo[k] = lo, b->xhi[k] = hi;
     b->spread[k] = feat > 0.0 ? lobes * lmax / feat : 0.0;
+    b->edge = EFFECT_EDGE_REACH * sqrt(lmax);
     b->span[k] = alf_transformer_span(t);
     /* a lens bends the ray through x by (x - centre) / f: at most half its aperture over f */
     if (td->kind == ALF_TX_LENS && td->focal != 0.0 && lo <= hi) b->spread[k] += 0.5 * (hi - lo) / fabs(td->focal);
@@ -372,8 +384,10 @@ alf_result alf_effect_plan_box(alf_effect *e, const alf_box *w, alf_error *err)
         double lo = INFINITY, hi = -INFINITY;
         for (int s = 0; s < 2; s++) {
             double Z = s ? b.hi[2] : b.lo[2], grow = bm->zs > 0.0 ? 1.0 + Z / bm->zs : 1.0;
-            lo = fmin(lo, bm->xlo[k] * grow + bm->th0[k] * Z - Z * bm->spread[k]);
-            hi = fmax(hi, bm->xhi[k] * grow + bm->th0[k] * Z + Z * bm->spread[k]);
+            /* the widening grows with Z: its largest, at the far end, bounds both ends */
+            double wide = alf_beam_widening(bm, k, b.hi[2]);
+            lo = fmin(lo, bm->xlo[k] * grow + bm->th0[k] * Z - wide);
+            hi = fmax(hi, bm->xhi[k] * grow + bm->th0[k] * Z + wide);
         }
         b.lo[k] = fmax(b.lo[k], lo);
         b.hi[k] = fmin(b.hi[k], hi);

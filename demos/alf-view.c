@@ -39,6 +39,7 @@ static const char *const key_help[] = {
     "1-6      young aperture box wavy lens fabric",
     "0        the scene file given on the command line",
     "drag     orbit the camera (box, wavy, 3D files)",
+    "c        frame the lit spot (3D scenes)",
     "z x      zoom in/out, as the mouse wheel: the",
     "         camera (3D) or the screen (planar)",
     "arrows   light: box source direction; tilt a",
@@ -206,6 +207,7 @@ typedef struct scene_state {
     double stops;               /* exposure relative to ex_base, in stops */
     double ex_base;             /* the scene's exposure, or 1/peak when it was auto */
     double log_range;           /* 0: the scene's */
+    int spot_exposure;          /* framed the lit spot: auto exposure, its peak to white */
     double time;                /* animation time, s */
     double tbase;               /* headless: time = tbase + tsteps / 30, as alf-render --frames has it */
     long tsteps;
@@ -320,6 +322,7 @@ static eng_result view_build(view *v, int cur, eng_scene *out, eng_error *e)
     s.render.method = v->method;
     if (ss->tone >= 0) s.render.tonemap = (eng_tonemap)ss->tone;
     if (ss->log_range > 0) s.render.log_range = ss->log_range;
+    if (ss->spot_exposure) s.render.exposure = 0;
     if (ss->stops != 0 && ss->ex_base > 0) s.render.exposure = ss->ex_base * exp2(ss->stops);
     if (ss->orbited) {
         double cp = cos(ss->pitch);
@@ -551,7 +554,7 @@ static SDL_Keycode key_normal(SDL_Keycode k)
 
 static int key_known(SDL_Keycode k)
 {
-    static const char keys[] = "0123456[];',.asfgopjkbnwm-=lthrqz x";
+    static const char keys[] = "0123456[];',.asfgopjkbnwm-=lthrqz xc";
     if (k > 0 && k < 127 && strchr(keys, (int)k)) return 1;
     return k == SDLK_LEFT || k == SDLK_RIGHT || k == SDLK_UP || k == SDLK_DOWN || k == SDLK_ESCAPE || k == SDLK_F12 ||
            k == SDLK_SPACE;
@@ -561,6 +564,31 @@ static void key_name(SDL_Keycode k, char *buf, size_t n)
 {
     if (k > 32 && k < 127) snprintf(buf, n, "%c", (char)k);
     else snprintf(buf, n, "%s", SDL_GetKeyName(k));
+}
+
+/* Points the orbit camera at the pixels the occluder lights and comes
+ * close enough that their planned box (padded for motion) fills the view: the box room's
+ * spot and its edge fringes, a wavy mesh's pattern. */
+static void view_frame_spot(view *v)
+{
+    scene_state *ss = &v->ss[v->cur], before = *ss;
+    if (!ss->orbit || !v->f || v->f->lit == 0) {
+        snprintf(v->msg, sizeof v->msg, "%s: no lit spot to frame", scene_label(v));
+        return;
+    }
+    const alf_box *b = &v->f->receivers;
+    const alf_occluder *o = &v->s.occluder;
+    double n[3], c[3];
+    occluder_normal(&v->s, n);
+    for (int k = 0; k < 3; k++) c[k] = 0.5 * (b->lo[k] + b->hi[k]);
+    for (int k = 0; k < 3; k++) ss->target[k] = o->origin[k] + c[0] * o->u[k] + c[1] * o->v[k] + c[2] * n[k];
+    double ext = fmax(b->hi[0] - b->lo[0], b->hi[1] - b->lo[1]);
+    ss->dist = fmax(0.5 * ext / tan(0.5 * v->s.camera.fovy), 2 * v->s.camera.znear);
+    ss->orbited = 1;
+    ss->spot_exposure = 1, ss->stops = 0;
+    char what[128];
+    snprintf(what, sizeof what, "framed the lit spot: %.3g mm across, camera %.3g mm away", ext / MM, ss->dist / MM);
+    view_commit(v, &before, what);
 }
 
 static void view_key(view *v, SDL_Keycode k)
@@ -587,6 +615,7 @@ static void view_key(view *v, SDL_Keycode k)
     case SDLK_k: view_param(v, P_DUTY, 1); break;
     case SDLK_b: view_param(v, P_LAMBDA, -1); break;
     case SDLK_n: view_param(v, P_LAMBDA, 1); break;
+    case SDLK_c: view_frame_spot(v); break;
     case SDLK_z: view_zoom(v, 1); break;
     case SDLK_x: view_zoom(v, -1); break;
     case SDLK_LEFT: view_light(v, -1, 0); break;
