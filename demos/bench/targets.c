@@ -352,6 +352,55 @@ static void targets_box(const bench_ctx *bc, FILE *tf)
     target_plain(tf, &es, "box 1024x1024: shading with ALF / plain diffuse (frame)", "box", bc->opt.reps, 0, &ft, 1);
 }
 
+/* Issue 14: what alf-view shows where the exact frame fits. Its exact path
+ * is eng_frame_render of the scene with the planner's model into one kept
+ * frame (demos/alf-view.c, view_exact): the animated wavy mesh at 256^2 and
+ * 512^2 against the 33 ms budget, and Young's white light (the planner's
+ * count) after a parameter change, the separation one step of 1.1 wider,
+ * against one second: the first frame after it is the converged one. */
+static void targets_viewer(const bench_ctx *bc, FILE *tf)
+{
+    eng_scene es;
+    eng_error ee;
+    char note[1200], name[96];
+    static const int res[2] = {256, 512};
+    for (int i = 0; i < 2 && !eng_scene_builtin("wavy", NULL, &es, &ee); i++) {
+        frame_times ft;
+        es.render.w = es.render.h = res[i];
+        frame_ms(&es, bc->opt.reps < 30 ? 30 : bc->opt.reps, 1.0 / 30, &ft);
+        snprintf(note, sizeof note, "alf-view's exact path: eng_frame_render at t = k/30 s into one kept frame (G-buffer "
+                 "%.1f ms, shading %.1f ms; %d gathers planned after the first frame); %s", ft.gbuf, ft.shade,
+                 ft.planned, ft.summary);
+        snprintf(name, sizeof name, "alf-view wavy %dx%d exact frame every frame", res[i], res[i]);
+        target(tf, name, "wavy", ft.ms, 33, "ms", 0, note);
+    }
+    eng_scene_overrides ov;
+    eng_scene_overrides_init(&ov);
+    ov.white = 1;
+    alf_spectrum_choice wc;
+    eng_frame *f = NULL;
+    if (eng_scene_builtin("young", &ov, &es, &ee) || eng_scene_plan_wavelengths(&es, 0, &wc, &ee)) return;
+    es.render.w = es.render.h = 256;
+    if (eng_frame_create(256, 256, es.spectrum.n, &f, &ee) || eng_frame_render(&es, f, &ee)) {
+        eng_frame_destroy(f);
+        return;
+    }
+    double t[MAXREP];
+    int n = 0;
+    for (int r = 0; r < bc->opt.reps && r < MAXREP; r++) {
+        eng_scene ch = es;
+        ch.occluder.x.separation *= r % 2 ? 1.0 : 1.1; /* each change moves the plan: replanned, as a key press */
+        double t0 = now();
+        if (eng_frame_render(&ch, f, &ee)) break;
+        t[n++] = 1e3 * (now() - t0);
+    }
+    snprintf(note, sizeof note, "alf-view's exact path at 256^2, %d wavelengths (the planner's, chosen once when white "
+             "light is switched on): the frame after the separation changes by 1.1, replanned, is the converged "
+             "one; median of %d changes", es.spectrum.n, n);
+    target(tf, "alf-view young white: converged after a parameter change", "young", median(t, n), 1000, "ms", 0, note);
+    eng_frame_destroy(f);
+}
+
 /* The ALF term against plain diffuse shading per pixel, box and wavy. */
 static void targets_cost(const bench_ctx *bc, FILE *tf)
 {
@@ -378,6 +427,7 @@ void targets(const bench_ctx *bc)
     targets_young(bc, tf);
     targets_wavy(bc, tf);
     targets_box(bc, tf);
+    targets_viewer(bc, tf);
     targets_cost(bc, tf);
     fclose(tf);
 }
