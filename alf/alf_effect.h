@@ -55,8 +55,8 @@
  * of Z desc.beam_lobes (0: 10) lambda_max / a, a the narrowest opening of
  * that axis (10 lambda / a reaches the tenth side lobe, where sinc^2 is below
  * 1e-3 of the peak), plus, for a lens, the angle its aperture's edge is bent
- * through (a / 2f); and 5 sqrt(lambda_max Z), where a straight edge's
- * near-zone fringes fall below 1e-3 of the incident light (alf_beam). An axis
+ *  through (a / 2f); and 7 sqrt(lambda_max Z), where a straight edge's
+ * near-zone fringes fall below 1e-3 of the peak (alf_beam). An axis
  * without an opening (ALF_TX_OPEN, ideal pinholes) is not culled. A point
  * outside the beam gets exactly 0 at every wavelength and costs no gather.
  * desc.shade_all = 1 switches culling off: every point behind the occluder is
@@ -156,7 +156,7 @@ typedef struct alf_effect_desc {
  * by alf_beam_widening, max(Z spread, edge sqrt(Z)): the far zone's side
  * lobes to the beam_lobes-th (spread = beam_lobes lambda_max / narrowest
  * opening, plus a lens's bending), or the near zone's edge waves to where
- * they fall below 1e-3 of the incident light (edge = 5 sqrt(lambda_max)).
+ * they fall below 1e-3 of the peak (edge = 7 sqrt(lambda_max)).
  * alf_beam_contains says whether an occluder-frame point is inside; an axis
  * with cull[k] = 0 is not culled. */
 typedef struct alf_beam {

@@ -14,8 +14,10 @@
 #define EFFECT_BEAM_LOBES 10.0
 /* In the near zone the light past a straight edge falls as the Fresnel
  * integrals' tail, I = lambda Z / (4 pi^2 x^2) of the incident at a
- * distance x into the shadow: below 1e-3 beyond x = 5 sqrt(lambda Z). */
-#define EFFECT_EDGE_REACH 5.0
+ * distance x into the shadow: 5e-4 at x = 7 sqrt(lambda Z), which leaves
+ * the second edge's ripple and the other axis's overshoot (up to 1.37)
+ * below 1e-3 of the peak. */
+#define EFFECT_EDGE_REACH 7.0
 #define EFFECT_EVALS_ONE_SHOT 16
 #define EFFECT_EVALS_PROGRESSIVE 256
 /* Moving receivers: a quarter more angle than seen. */

@@ -11,11 +11,14 @@
  * cycle. */
 #define FRAUNHOFER_FACTOR 100.0
 /* Edge response: the LSF's line reaches 40 first zeros past the sensor's
- * edge and at least 80 from the axis (sinc^2 tails hold 1/(pi^2 k) of the
- * energy beyond the k-th zero), sampled at 8 points per zero spacing. */
+ * edge and at least 80 from the axis, sampled at 8 points per zero spacing;
+ * what lies beyond (1/(2 pi^2 k) of the energy past the k-th zero of sinc^2)
+ * is added from the LSF's 1/X^2 fall (edge_tail). */
 #define EDGE_MARGIN_ZEROS 40.0
 #define EDGE_MIN_ZEROS 80.0
 #define EDGE_STEPS_PER_ZERO 8.0
+/* The tails beyond the line are read off its last two zero spacings. */
+#define EDGE_TAIL_ZEROS 2.0
 
 static double dot3(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
@@ -91,6 +94,23 @@ alf_result alf_edge_desc(const alf_occluder *occ, const alf_source *src, double 
     return ALF_OK;
 }
 
+/* The LSF's tail beyond the line, int_R^inf LSF: far from the axis a
+ * pupil's line spread falls as C / X^2 (its sinc^2 envelope, sin^2 averaging
+ * 1/2), so the tail is C / R, with C the mean of LSF X^2 over the last
+ * EDGE_TAIL_ZEROS zero spacings (sign: +1 the right end, -1 the left). */
+static double edge_tail(const double *lsf, int n, double R, double h, double z0, int side)
+{
+    int m = (int)ceil(EDGE_TAIL_ZEROS * z0 / h);
+    if (m > n / 4) m = n / 4;
+    double c = 0;
+    for (int q = 0; q < m; q++) {
+        int i = side > 0 ? n - 1 - q : q;
+        double X = -R + i * h;
+        c += lsf[i] * X * X;
+    }
+    return m > 0 ? c / m / R : 0;
+}
+
 alf_result alf_edge_response(const alf_gather_desc *d, const alf_gather *g, double sensor_width, int w, double *row,
                              alf_error *err)
 {
@@ -106,13 +126,30 @@ alf_result alf_edge_response(const alf_gather_desc *d, const alf_gather *g, doub
     }
 #pragma omp parallel for schedule(static)
     for (int i = 0; i < n; i++) lsf[i] = alf_gather_axis(g, 0, -R + i * h, Z);
-    cum[0] = 0;
-    for (int i = 1; i < n; i++) cum[i] = cum[i - 1] + 0.5 * h * (lsf[i - 1] + lsf[i]);
+    /* the running integral from -infinity: the left tail, then the
+     * trapezoid rule with its end correction h^2/12 (f'_k - f'_k+1), f' by
+     * central differences, so the sum is fourth order like the read below */
+    double left = edge_tail(lsf, n, R, h, z0, -1), right = edge_tail(lsf, n, R, h, z0, 1);
+    cum[0] = left;
+    for (int i = 1; i < n; i++) {
+        double d0 = i >= 2 ? (lsf[i] - lsf[i - 2]) / (2 * h) : (lsf[i] - lsf[i - 1]) / h;
+        double d1 = i + 1 < n ? (lsf[i + 1] - lsf[i - 1]) / (2 * h) : (lsf[i] - lsf[i - 1]) / h;
+        cum[i] = cum[i - 1] + 0.5 * h * (lsf[i - 1] + lsf[i]) + h * h / 12 * (d0 - d1);
+    }
+    double total = cum[n - 1] + right;
     for (int i = 0; i < w; i++) {
         double X = -0.5 * sensor_width + (i + 0.5) * sensor_width / w, u = (X + R) / h;
         int k = (int)floor(u);
-        double e = k < 0 ? 0 : k >= n - 1 ? cum[n - 1] : cum[k] + (u - k) * (cum[k + 1] - cum[k]);
-        row[i] = e / cum[n - 1];
+        double e;
+        if (k < 0) e = left;
+        else if (k >= n - 1) e = cum[n - 1];
+        else {
+            /* cubic Hermite between the nodes: E and its derivative, the LSF */
+            double t = u - k, t2 = t * t, t3 = t2 * t;
+            e = (2 * t3 - 3 * t2 + 1) * cum[k] + (t3 - 2 * t2 + t) * h * lsf[k] + (-2 * t3 + 3 * t2) * cum[k + 1] +
+                (t3 - t2) * h * lsf[k + 1];
+        }
+        row[i] = e / total;
     }
     free(cum), free(lsf);
     return ALF_OK;
