@@ -11,6 +11,16 @@
 /* M_PI is not ISO C and -std=c11 hides it. */
 #define ENG_PI 3.14159265358979323846
 
+/* Limits and defaults that more than one file checks or fills in. */
+#define ENG_TILE_DEFAULT 64     /* eng.h's "0: 64"; the golden frames are rendered with it */
+#define ENG_TILE_MIN 8          /* eng.h's range: smaller tiles multiply the bin entries, */
+#define ENG_TILE_MAX 256        /* larger ones leave too few tiles to share among threads */
+/* Grid divisions (wavy res) per side: a box's 6 x 2 x 4096^2 triangles stay
+ * within eng_mesh_create's 2^28. */
+#define ENG_MESH_MAX_DIV 4096
+#define ENG_DEFAULT_ALBEDO 0.8  /* per channel, for a mesh given none */
+#define ENG_AUTO_WAVELENGTHS 7  /* a white spectrum's count until eng_scene_plan_wavelengths picks one */
+
 /* Fills err (if not NULL) and returns code, so callers can `return eng_fail(...)`. */
 eng_result eng_fail(eng_error *err, eng_result code, const char *fmt, ...)
 #if defined(__GNUC__)
