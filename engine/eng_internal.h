@@ -15,8 +15,9 @@
 #define ENG_TILE_DEFAULT 64     /* eng.h's "0: 64"; the golden frames are rendered with it */
 #define ENG_TILE_MIN 8          /* eng.h's range: smaller tiles multiply the bin entries, */
 #define ENG_TILE_MAX 256        /* larger ones leave too few tiles to share among threads */
+#define ENG_MESH_MAX_ELEMS (1 << 28)  /* vertices or triangles: keeps 3 nt within uint32 and sizes sane */
 /* Grid divisions (wavy res) per side: a box's 6 x 2 x 4096^2 triangles stay
- * within eng_mesh_create's 2^28. */
+ * within ENG_MESH_MAX_ELEMS. */
 #define ENG_MESH_MAX_DIV 4096
 #define ENG_DEFAULT_ALBEDO 0.8  /* per channel, for a mesh given none */
 #define ENG_AUTO_WAVELENGTHS 7  /* a white spectrum's count until eng_scene_plan_wavelengths picks one */

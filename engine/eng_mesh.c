@@ -5,18 +5,25 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define MAX_ELEMS (1 << 28)     /* keeps 3 nt within uint32 and sizes sane */
-#define MAX_DIV 4096
+/* |u x v| below this (unit u, v): parallel, no plane to span. */
+#define PARALLEL_EPS 1e-9
+/* The wavy surface's defaults (eng.h): a 20 cm square of 2 mm quads, 22 of
+ * them across the shortest default wave (4.5 cm). */
+#define WAVY_SIZE_M 0.2
+#define WAVY_RES 100
+/* Below this res the wavy fill stays on one thread: too little work to share
+ * (each vertex is the same either way). */
+#define WAVY_PARALLEL_MIN_RES 64
 
 eng_result eng_mesh_create(int nv, int nt, eng_mesh **out, eng_error *err)
 {
     if (!out)
         return eng_fail(err, ENG_ERR_PARAM, "eng_mesh_create: out is NULL");
     *out = NULL;
-    if (nv < 0 || nv > MAX_ELEMS)
-        return eng_fail(err, ENG_ERR_PARAM, "vertex count %d outside [0, %d]", nv, MAX_ELEMS);
-    if (nt < 0 || nt > MAX_ELEMS)
-        return eng_fail(err, ENG_ERR_PARAM, "triangle count %d outside [0, %d]", nt, MAX_ELEMS);
+    if (nv < 0 || nv > ENG_MESH_MAX_ELEMS)
+        return eng_fail(err, ENG_ERR_PARAM, "vertex count %d outside [0, %d]", nv, ENG_MESH_MAX_ELEMS);
+    if (nt < 0 || nt > ENG_MESH_MAX_ELEMS)
+        return eng_fail(err, ENG_ERR_PARAM, "triangle count %d outside [0, %d]", nt, ENG_MESH_MAX_ELEMS);
     eng_mesh *m = calloc(1, sizeof *m);
     if (!m)
         return eng_fail(err, ENG_ERR_ALLOC, "out of memory for a mesh");
@@ -31,7 +38,7 @@ eng_result eng_mesh_create(int nv, int nt, eng_mesh **out, eng_error *err)
     }
     m->nv = nv;
     m->nt = nt;
-    m->albedo[0] = m->albedo[1] = m->albedo[2] = 0.8f;
+    m->albedo[0] = m->albedo[1] = m->albedo[2] = (float)ENG_DEFAULT_ALBEDO;
     m->id = 0;
     *out = m;
     return ENG_OK;
@@ -143,12 +150,12 @@ eng_result eng_mesh_plane_create(const eng_plane_desc *d, eng_mesh **out, eng_er
     if (!(d->size_u > 0 && d->size_u < INFINITY) || !(d->size_v > 0 && d->size_v < INFINITY))
         return eng_fail(err, ENG_ERR_PARAM, "plane: size %g x %g must be positive and finite",
                         d->size_u, d->size_v);
-    if (du < 1 || du > MAX_DIV || dv < 1 || dv > MAX_DIV)
-        return eng_fail(err, ENG_ERR_PARAM, "plane: divisions %d x %d outside [1, %d]", du, dv, MAX_DIV);
+    if (du < 1 || du > ENG_MESH_MAX_DIV || dv < 1 || dv > ENG_MESH_MAX_DIV)
+        return eng_fail(err, ENG_ERR_PARAM, "plane: divisions %d x %d outside [1, %d]", du, dv, ENG_MESH_MAX_DIV);
     eng_normalize3(u, u);
     eng_normalize3(v, v);
     eng_cross3(u, v, n);
-    if (eng_normalize3(n, n) < 1e-9)
+    if (eng_normalize3(n, n) < PARALLEL_EPS)
         return eng_fail(err, ENG_ERR_PARAM, "plane: u and v are parallel");
     eng_result r = eng_mesh_create((du + 1) * (dv + 1), 2 * du * dv, out, err);
     if (r)
@@ -170,8 +177,8 @@ eng_result eng_mesh_box_create(const eng_box_desc *d, eng_mesh **out, eng_error 
         if (!(d->size[k] > 0 && d->size[k] < INFINITY))
             return eng_fail(err, ENG_ERR_PARAM, "box: size[%d] = %g must be positive and finite",
                             k, d->size[k]);
-    if (div < 1 || div > MAX_DIV)
-        return eng_fail(err, ENG_ERR_PARAM, "box: div %d outside [1, %d]", div, MAX_DIV);
+    if (div < 1 || div > ENG_MESH_MAX_DIV)
+        return eng_fail(err, ENG_ERR_PARAM, "box: div %d outside [1, %d]", div, ENG_MESH_MAX_DIV);
     int nvf = (div + 1) * (div + 1), ntf = 2 * div * div;
     eng_result r = eng_mesh_create(6 * nvf, 6 * ntf, out, err);
     if (r)
@@ -210,9 +217,9 @@ static eng_result wavy_resolve(const eng_wavy_desc *in, wavy *w, eng_error *err)
         return eng_fail(err, ENG_ERR_PARAM, "wavy: desc is NULL");
     w->d = *in;
     eng_wavy_desc *d = &w->d;
-    if (d->size_u == 0) d->size_u = 0.2;
-    if (d->size_v == 0) d->size_v = 0.2;
-    if (d->res == 0) d->res = 100;
+    if (d->size_u == 0) d->size_u = WAVY_SIZE_M;
+    if (d->size_v == 0) d->size_v = WAVY_SIZE_M;
+    if (d->res == 0) d->res = WAVY_RES;
     if (d->nwaves == 0) {
         /* Three travelling waves in different directions, long compared with
          * their amplitude so the surface stays gently sloped (|grad h| < 0.5). */
@@ -229,8 +236,8 @@ static eng_result wavy_resolve(const eng_wavy_desc *in, wavy *w, eng_error *err)
     if (!(d->size_u > 0 && d->size_u < INFINITY) || !(d->size_v > 0 && d->size_v < INFINITY))
         return eng_fail(err, ENG_ERR_PARAM, "wavy: size %g x %g must be positive and finite",
                         d->size_u, d->size_v);
-    if (d->res < 1 || d->res > MAX_DIV)
-        return eng_fail(err, ENG_ERR_PARAM, "wavy: res %d outside [1, %d]", d->res, MAX_DIV);
+    if (d->res < 1 || d->res > ENG_MESH_MAX_DIV)
+        return eng_fail(err, ENG_ERR_PARAM, "wavy: res %d outside [1, %d]", d->res, ENG_MESH_MAX_DIV);
     if (d->nwaves < 0 || d->nwaves > ENG_WAVY_MAX_WAVES)
         return eng_fail(err, ENG_ERR_PARAM, "wavy: nwaves %d outside [0, %d]", d->nwaves,
                         ENG_WAVY_MAX_WAVES);
@@ -249,7 +256,7 @@ static eng_result wavy_resolve(const eng_wavy_desc *in, wavy *w, eng_error *err)
     double uv = eng_dot3(v, w->u);
     for (int k = 0; k < 3; k++)
         v[k] -= uv * w->u[k];
-    if (eng_normalize3(v, w->v) < 1e-9)
+    if (eng_normalize3(v, w->v) < PARALLEL_EPS)
         return eng_fail(err, ENG_ERR_PARAM, "wavy: u and v are parallel");
     eng_cross3(w->u, w->v, w->n);
     return ENG_OK;
@@ -287,7 +294,7 @@ static void wavy_fill(eng_mesh *m, const wavy *w, double t)
     const eng_wavy_desc *d = &w->d;
     int res = d->res;
     /* Each vertex is a pure function of (a, b, t): any split gives the same bits. */
-    #pragma omp parallel for schedule(static) if (res >= 64)
+    #pragma omp parallel for schedule(static) if (res >= WAVY_PARALLEL_MIN_RES)
     for (int b = 0; b <= res; b++) {
         double y = ((double)b / res - 0.5) * d->size_v;
         for (int a = 0; a <= res; a++) {

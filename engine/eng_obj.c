@@ -12,8 +12,14 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define MAX_ELEMS (1u << 28)            /* as eng_mesh_create */
 #define MAX_FILE ((size_t)1 << 31)      /* 2 GiB */
+#define READ_CHUNK 65536                /* bytes added to the buffer per read */
+#define MAX_TOKENS 64                   /* kept per line; a longer face is split as it is read */
+#define MAX_V_TOKENS 8                  /* "v x y z" and w, or r g b colours */
+/* Fibonacci hashing: times 2^64 / golden ratio, then drop the 20 low bits (the
+ * poorly mixed ones); the 44 left index any table (at most ~2^31 slots). */
+#define HASH_MUL 0x9e3779b97f4a7c15ull
+#define HASH_SHIFT 20
 
 typedef struct obj {
     const char *name;
@@ -105,120 +111,157 @@ static eng_result parse_corner(obj *o, const char *tok, int32_t *vi, int32_t *ni
     return ENG_OK;
 }
 
+static int is_blank(char c)
+{
+    return c == ' ' || c == '\t' || c == '\v' || c == '\f';
+}
+
+/* The next blank-separated token from *p, NUL-terminated in place, with *p
+ * past it; NULL at the end of the line. */
+static char *next_token(char **p)
+{
+    char *s = *p;
+    while (is_blank(*s))
+        s++;
+    if (!*s) {
+        *p = s;
+        return NULL;
+    }
+    char *t = s;
+    while (*s && !is_blank(*s))
+        s++;
+    if (*s)
+        *s++ = 0;
+    *p = s;
+    return t;
+}
+
+static eng_result out_of_memory(const obj *o)
+{
+    return eng_fail(o->err, ENG_ERR_ALLOC, "%s:%ld: out of memory", o->name, o->line);
+}
+
+/* "v x y z [w | r g b]" or "vn x y z". */
+static eng_result parse_vertex(obj *o, char *const *tok, int nt, int more)
+{
+    const char *kw = tok[0];
+    int is_n = kw[1] == 'n';
+    /* v may carry w or vertex colours after x y z. */
+    if (nt < 4 || (is_n && nt != 4) || nt > MAX_V_TOKENS || more)
+        return bad(o, "'%s' needs three numbers", kw);
+    double x[3];
+    for (int k = 0; k < 3; k++)
+        if (!parse_double(tok[1 + k], &x[k]))
+            return bad(o, "'%s' is not a finite number", tok[1 + k]);
+    for (int k = 4; k < nt; k++) {
+        double ignore;
+        if (!parse_double(tok[k], &ignore))
+            return bad(o, "'%s' is not a finite number", tok[k]);
+    }
+    size_t *n = is_n ? &o->nn : &o->nv;
+    if (*n >= ENG_MESH_MAX_ELEMS)
+        return bad(o, "more than 2^28 '%s' lines", kw);
+    if (is_n) {
+        if (!eng_grow((void **)&o->vn, &o->cap_n, 3 * (o->nn + 1), sizeof *o->vn))
+            return out_of_memory(o);
+        if (eng_normalize3(x, o->vn + 3 * o->nn) == 0 || !eng_finite3(o->vn + 3 * o->nn))
+            return bad(o, "%s has zero (or overflowing) length", "normal");
+    } else {
+        if (!eng_grow((void **)&o->v, &o->cap_v, 3 * (o->nv + 1), sizeof *o->v))
+            return out_of_memory(o);
+        memcpy(o->v + 3 * o->nv, x, sizeof x);
+    }
+    (*n)++;
+    return ENG_OK;
+}
+
+/* "vt u [v [w]]": counted for index checks, otherwise unused. */
+static eng_result parse_texcoord(obj *o, char *const *tok, int nt)
+{
+    if (nt < 2 || nt > 4)
+        return bad(o, "'%s' needs one to three numbers", tok[0]);
+    for (int k = 1; k < nt; k++) {
+        double ignore;
+        if (!parse_double(tok[k], &ignore))
+            return bad(o, "'%s' is not a finite number", tok[k]);
+    }
+    o->nvt++;
+    return ENG_OK;
+}
+
+/* "f c1 c2 c3 ...": a polygon of any size, fanned into triangles from c1.
+ * tok holds the first nt tokens; with more set, the rest of the line follows
+ * the last one, still to be split. */
+static eng_result parse_face(obj *o, char *const *tok, int nt, int more)
+{
+    size_t nf = 0;
+    char *p = tok[1];
+    for (int k = 1;; k++) {
+        const char *t;
+        if (k < nt) {
+            t = tok[k];
+            p = tok[k] + strlen(tok[k]) + 1;
+        } else {
+            if (k == nt && !more)
+                break;
+            if (!(t = next_token(&p)))
+                break;
+        }
+        if (!eng_grow((void **)&o->face, &o->cap_face, 2 * (nf + 1), sizeof *o->face))
+            return out_of_memory(o);
+        eng_result r = parse_corner(o, t, &o->face[2 * nf], &o->face[2 * nf + 1]);
+        if (r)
+            return r;
+        if (o->face[2 * nf + 1] < 0)
+            o->all_normals = 0;
+        nf++;
+    }
+    if (nf < 3) {
+        char n[16];
+        snprintf(n, sizeof n, "%zu", nf);
+        return bad(o, "face has %s corners, needs at least 3", n);
+    }
+    size_t ntri = nf - 2;
+    if (o->nc / 3 + ntri > ENG_MESH_MAX_ELEMS)
+        return bad(o, "more than 2^28 %s", "triangles");
+    if (!eng_grow((void **)&o->c, &o->cap_c, 2 * (o->nc + 3 * ntri), sizeof *o->c))
+        return out_of_memory(o);
+    for (size_t k = 1; k + 1 < nf; k++) {
+        size_t pick[3] = { 0, k, k + 1 };
+        for (int j = 0; j < 3; j++) {
+            o->c[2 * o->nc] = o->face[2 * pick[j]];
+            o->c[2 * o->nc + 1] = o->face[2 * pick[j] + 1];
+            o->nc++;
+        }
+    }
+    return ENG_OK;
+}
+
 static eng_result parse_line(obj *o, char *line)
 {
-    char *tok[64];
+    char *tok[MAX_TOKENS];
     int nt = 0, more = 0;
-    for (char *p = line; *p;) {
-        while (*p == ' ' || *p == '\t' || *p == '\v' || *p == '\f')
-            p++;
-        if (!*p)
+    for (char *p = line;;) {
+        char *q = p;
+        while (is_blank(*q))
+            q++;
+        if (!*q)
             break;
-        if (nt == 64) {     /* only faces can be this long: handled below */
+        if (nt == MAX_TOKENS) {     /* only faces can be this long: parse_face splits the rest */
             more = 1;
             break;
         }
-        tok[nt++] = p;
-        while (*p && *p != ' ' && *p != '\t' && *p != '\v' && *p != '\f')
-            p++;
-        if (*p)
-            *p++ = 0;
+        tok[nt++] = next_token(&p);
     }
     if (nt == 0)
         return ENG_OK;
     const char *kw = tok[0];
-    if (!strcmp(kw, "v") || !strcmp(kw, "vn")) {
-        int is_n = kw[1] == 'n';
-        /* v may carry w or vertex colours after x y z. */
-        if (nt < 4 || (is_n && nt != 4) || nt > 8 || more)
-            return bad(o, "'%s' needs three numbers", kw);
-        double x[3];
-        for (int k = 0; k < 3; k++)
-            if (!parse_double(tok[1 + k], &x[k]))
-                return bad(o, "'%s' is not a finite number", tok[1 + k]);
-        for (int k = 4; k < nt; k++) {
-            double ignore;
-            if (!parse_double(tok[k], &ignore))
-                return bad(o, "'%s' is not a finite number", tok[k]);
-        }
-        size_t *n = is_n ? &o->nn : &o->nv;
-        if (*n >= MAX_ELEMS)
-            return bad(o, "more than 2^28 '%s' lines", kw);
-        if (is_n) {
-            if (!eng_grow((void **)&o->vn, &o->cap_n, 3 * (o->nn + 1), sizeof *o->vn))
-                return eng_fail(o->err, ENG_ERR_ALLOC, "%s:%ld: out of memory", o->name, o->line);
-            if (eng_normalize3(x, o->vn + 3 * o->nn) == 0 || !eng_finite3(o->vn + 3 * o->nn))
-                return bad(o, "%s has zero (or overflowing) length", "normal");
-        } else {
-            if (!eng_grow((void **)&o->v, &o->cap_v, 3 * (o->nv + 1), sizeof *o->v))
-                return eng_fail(o->err, ENG_ERR_ALLOC, "%s:%ld: out of memory", o->name, o->line);
-            memcpy(o->v + 3 * o->nv, x, sizeof x);
-        }
-        (*n)++;
-        return ENG_OK;
-    }
-    if (!strcmp(kw, "vt")) {
-        if (nt < 2 || nt > 4)
-            return bad(o, "'%s' needs one to three numbers", kw);
-        for (int k = 1; k < nt; k++) {
-            double ignore;
-            if (!parse_double(tok[k], &ignore))
-                return bad(o, "'%s' is not a finite number", tok[k]);
-        }
-        o->nvt++;
-        return ENG_OK;
-    }
-    if (!strcmp(kw, "f")) {
-        /* Re-tokenise past the 64 kept tokens for long polygons. */
-        size_t nf = 0;
-        char *p = tok[1];
-        for (int k = 1;; k++) {
-            const char *t;
-            if (k < nt) {
-                t = tok[k];
-                p = tok[k] + strlen(tok[k]) + 1;
-            } else {
-                if (k == nt && !more)
-                    break;
-                while (*p == ' ' || *p == '\t' || *p == '\v' || *p == '\f')
-                    p++;
-                if (!*p)
-                    break;
-                t = p;
-                while (*p && *p != ' ' && *p != '\t' && *p != '\v' && *p != '\f')
-                    p++;
-                if (*p)
-                    *p++ = 0;
-            }
-            if (!eng_grow((void **)&o->face, &o->cap_face, 2 * (nf + 1), sizeof *o->face))
-                return eng_fail(o->err, ENG_ERR_ALLOC, "%s:%ld: out of memory", o->name, o->line);
-            eng_result r = parse_corner(o, t, &o->face[2 * nf], &o->face[2 * nf + 1]);
-            if (r)
-                return r;
-            if (o->face[2 * nf + 1] < 0)
-                o->all_normals = 0;
-            nf++;
-        }
-        if (nf < 3) {
-            char n[16];
-            snprintf(n, sizeof n, "%zu", nf);
-            return bad(o, "face has %s corners, needs at least 3", n);
-        }
-        size_t ntri = nf - 2;
-        if (o->nc / 3 + ntri > MAX_ELEMS)
-            return bad(o, "more than 2^28 %s", "triangles");
-        if (!eng_grow((void **)&o->c, &o->cap_c, 2 * (o->nc + 3 * ntri), sizeof *o->c))
-            return eng_fail(o->err, ENG_ERR_ALLOC, "%s:%ld: out of memory", o->name, o->line);
-        for (size_t k = 1; k + 1 < nf; k++) {
-            size_t pick[3] = { 0, k, k + 1 };
-            for (int j = 0; j < 3; j++) {
-                o->c[2 * o->nc] = o->face[2 * pick[j]];
-                o->c[2 * o->nc + 1] = o->face[2 * pick[j] + 1];
-                o->nc++;
-            }
-        }
-        return ENG_OK;
-    }
+    if (!strcmp(kw, "v") || !strcmp(kw, "vn"))
+        return parse_vertex(o, tok, nt, more);
+    if (!strcmp(kw, "vt"))
+        return parse_texcoord(o, tok, nt);
+    if (!strcmp(kw, "f"))
+        return parse_face(o, tok, nt, more);
     for (size_t k = 0; k < sizeof ignored / sizeof *ignored; k++)
         if (!strcmp(kw, ignored[k]))
             return ENG_OK;
@@ -242,7 +285,7 @@ static eng_result build_with_normals(obj *o, eng_mesh *m, size_t *nv_out)
     size_t nv = 0;
     for (size_t i = 0; i < o->nc; i++) {
         uint64_t k = (uint64_t)(uint32_t)o->c[2 * i] << 32 | (uint32_t)o->c[2 * i + 1];
-        size_t h = (size_t)((k * 0x9e3779b97f4a7c15ull) >> 20) & (cap - 1);
+        size_t h = (size_t)((k * HASH_MUL) >> HASH_SHIFT) & (cap - 1);
         while (key[h] != UINT64_MAX && key[h] != k)
             h = (h + 1) & (cap - 1);
         if (key[h] == UINT64_MAX) {
@@ -308,7 +351,7 @@ eng_result eng_mesh_parse_obj(const char *text, size_t len, const char *name,
         r = eng_fail(err, ENG_ERR_PARSE, "%s: no faces (%zu vertices, %ld lines)", name, o.nv, o.line);
     eng_mesh *m = NULL;
     if (!r) {
-        int nv = o.all_normals ? (int)(o.nc < MAX_ELEMS ? o.nc : MAX_ELEMS) : (int)o.nv;
+        int nv = o.all_normals ? (int)(o.nc < ENG_MESH_MAX_ELEMS ? o.nc : ENG_MESH_MAX_ELEMS) : (int)o.nv;
         r = eng_mesh_create(nv, (int)(o.nc / 3), &m, err);
     }
     if (!r) {
@@ -347,7 +390,7 @@ eng_result eng_mesh_load_obj(const char *path, eng_mesh **out, eng_error *err)
     size_t n = 0, cap = 0;
     eng_result r = ENG_OK;
     for (;;) {
-        if (n == cap && !eng_grow((void **)&buf, &cap, n + 65536, 1)) {
+        if (n == cap && !eng_grow((void **)&buf, &cap, n + READ_CHUNK, 1)) {
             r = eng_fail(err, ENG_ERR_ALLOC, "'%s': out of memory reading the file", path);
             break;
         }
