@@ -10,31 +10,40 @@
 #include <cglm/cglm.h>
 #include <string.h>
 
-eng_camera eng_camera_look_at(const double eye[3], const double target[3], const double up[3],
-                              double fovy, double znear, double zfar)
+/* Zero up: a view within acos(0.99), about 8 degrees, of the y axis takes +z
+ * as up instead of +y, which would be nearly parallel to it. */
+#define UP_FALLBACK_COS 0.99
+/* |view x up| below this (both unit): up along the view, no image plane. */
+#define PARALLEL_EPS 1e-6
+
+static eng_camera camera_place(eng_camera c, const double eye[3], const double target[3], const double up[3])
 {
-    eng_camera c = { .proj = ENG_PROJ_PERSPECTIVE, .fovy = fovy, .znear = znear, .zfar = zfar };
     memcpy(c.eye, eye, sizeof c.eye);
     memcpy(c.target, target, sizeof c.target);
     if (up)
         memcpy(c.up, up, sizeof c.up);
     return c;
+}
+
+eng_camera eng_camera_look_at(const double eye[3], const double target[3], const double up[3],
+                              double fovy, double znear, double zfar)
+{
+    eng_camera c = { .proj = ENG_PROJ_PERSPECTIVE, .fovy = fovy, .znear = znear, .zfar = zfar };
+    return camera_place(c, eye, target, up);
 }
 
 eng_camera eng_camera_ortho(const double eye[3], const double target[3], const double up[3],
                             double sx, double sy, double znear, double zfar)
 {
     eng_camera c = { .proj = ENG_PROJ_ORTHO, .sx = sx, .sy = sy, .znear = znear, .zfar = zfar };
-    memcpy(c.eye, eye, sizeof c.eye);
-    memcpy(c.target, target, sizeof c.target);
-    if (up)
-        memcpy(c.up, up, sizeof c.up);
-    return c;
+    return camera_place(c, eye, target, up);
 }
 
 eng_camera eng_camera_screen(const double centre[3], const double normal[3], const double up[3],
                              double sx, double sy)
 {
+    /* The eye one screen size away along the normal, the screen midway
+     * between the near and far planes. */
     double n[3], d = sx > sy ? sx : sy, eye[3];
     eng_normalize3(normal, n);
     for (int k = 0; k < 3; k++)
@@ -50,7 +59,7 @@ static void camera_up(const eng_camera *c, const double f[3], double up[3])
         return;
     }
     up[0] = 0, up[1] = 1, up[2] = 0;
-    if (fabs(f[1]) > 0.99)
+    if (fabs(f[1]) > UP_FALLBACK_COS)
         up[1] = 0, up[2] = 1;
 }
 
@@ -82,7 +91,7 @@ eng_result eng_camera_check(const eng_camera *c, eng_error *err)
     camera_up(c, f, up);
     eng_normalize3(up, up);
     eng_cross3(f, up, s);
-    if (sqrt(eng_dot3(s, s)) < 1e-6)
+    if (sqrt(eng_dot3(s, s)) < PARALLEL_EPS)
         return eng_fail(err, ENG_ERR_PARAM, "camera: up (%g, %g, %g) is parallel to the view direction",
                         c->up[0], c->up[1], c->up[2]);
     if (!(c->zfar > c->znear) || !isfinite(c->znear) || !isfinite(c->zfar))

@@ -12,6 +12,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#define GROW_MIN 16     /* first capacity: small arrays skip the 1, 2, 4, 8 reallocations */
+
 const char *eng_result_str(eng_result r)
 {
     switch (r) {
@@ -40,7 +42,7 @@ int eng_grow(void **p, size_t *cap, size_t need, size_t size)
 {
     if (need <= *cap)
         return 1;
-    size_t n = *cap ? *cap : 16;
+    size_t n = *cap ? *cap : GROW_MIN;
     while (n < need) {
         if (n > SIZE_MAX / 2)
             return 0;
@@ -62,12 +64,13 @@ eng_result eng_tmpfile_open(eng_tmpfile *t, const char *path, eng_error *err)
     t->fp = NULL;
     if (!path || !*path)
         return eng_fail(err, ENG_ERR_PARAM, "output path is empty");
+    static const char suffix[] = ".XXXXXX";
     size_t n = strlen(path);
-    t->tmp = malloc(n + 8);
+    t->tmp = malloc(n + sizeof suffix);
     if (!t->tmp)
         return eng_fail(err, ENG_ERR_ALLOC, "out of memory for a temporary name");
     memcpy(t->tmp, path, n);
-    memcpy(t->tmp + n, ".XXXXXX", 8);
+    memcpy(t->tmp + n, suffix, sizeof suffix);
     /* mkstemp: a fresh name in the destination's directory, so rename is atomic. */
     int fd = mkstemp(t->tmp);
     if (fd < 0) {

@@ -4,6 +4,13 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* ENG_VIEW_ID: channel levels from 64 up, so that no id reads as the black of
+ * an empty pixel. */
+#define ID_LEVEL_MIN 64
+#define ID_LEVEL_MASK 0xbf      /* 64 + 0xbf = 255 */
+/* ENG_VIEW_DEPTH: near white to far grey, with black left to empty pixels. */
+#define DEPTH_FAR_GREY 0.1
+
 eng_result eng_gbuffer_create(int w, int h, eng_gbuffer **out, eng_error *err)
 {
     if (!out)
@@ -17,7 +24,7 @@ eng_result eng_gbuffer_create(int w, int h, eng_gbuffer **out, eng_error *err)
     size_t n = (size_t)w * h;
     gb->w = w;
     gb->h = h;
-    gb->grid = eng_tile_grid_make(w, h, 64);
+    gb->grid = eng_tile_grid_make(w, h, ENG_TILE_DEFAULT);
     gb->pos = calloc(3 * n, sizeof *gb->pos);
     gb->normal = calloc(3 * n, sizeof *gb->normal);
     gb->albedo = calloc(3 * n, sizeof *gb->albedo);
@@ -114,12 +121,12 @@ eng_result eng_gbuffer_to_image(const eng_gbuffer *gb, eng_gbuffer_view view,
                 case ENG_VIEW_ID: {
                     /* A fixed, well-spread colour per id. */
                     uint64_t hh = hash_u32(ENG_FNV1A64_INIT, (uint32_t)gb->id[k]);
-                    for (int i = 0; i < 3; i++) c[i] = (64 + ((hh >> (8 * i)) & 0xbf)) / 255.0;
+                    for (int i = 0; i < 3; i++) c[i] = (ID_LEVEL_MIN + ((hh >> (8 * i)) & ID_LEVEL_MASK)) / 255.0;
                     break;
                 }
                 case ENG_VIEW_DEPTH: {
                     double t = hi > lo ? (gb->depth[k] - lo) / (hi - lo) : 0;
-                    c[0] = c[1] = c[2] = 1 - 0.9 * t;
+                    c[0] = c[1] = c[2] = 1 - (1 - DEPTH_FAR_GREY) * t;
                     break;
                 }
                 }

@@ -32,12 +32,14 @@
 #pragma GCC diagnostic pop
 #endif
 
+#define FNV1A64_PRIME 0x100000001b3ull    /* FNV's 64-bit prime, 2^40 + 2^8 + 0xb3 */
+
 uint64_t eng_fnv1a64(uint64_t h, const void *data, size_t n)
 {
     const unsigned char *p = data;
     for (size_t i = 0; i < n; i++) {
         h ^= p[i];
-        h *= 0x100000001b3ull;
+        h *= FNV1A64_PRIME;
     }
     return h;
 }

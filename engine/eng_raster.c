@@ -35,6 +35,9 @@ static int omp_get_max_threads(void) { return 1; }
 enum { P_NEAR, P_FAR, P_LEFT, P_RIGHT, P_BOTTOM, P_TOP, NPLANES };
 #define OUT_BAD 0x80u           /* a non-finite coordinate */
 #define MAX_POLY (3 + NPLANES)  /* each plane adds at most one vertex */
+/* Meshes with fewer vertices transform on one thread: the work is less than
+ * starting the team (the result is the same either way). */
+#define PARALLEL_MIN_VERTICES 16384
 
 typedef struct vtx {
     double clip[4];
@@ -118,12 +121,12 @@ eng_result eng_raster_create(const eng_raster_desc *d, eng_raster **out, eng_err
     if (!d || !out)
         return eng_fail(err, ENG_ERR_PARAM, "eng_raster_create: desc or out is NULL");
     *out = NULL;
-    int tile = d->tile ? d->tile : 64;
+    int tile = d->tile ? d->tile : ENG_TILE_DEFAULT;
     if (d->w < 1 || d->w > ENG_MAX_DIM || d->h < 1 || d->h > ENG_MAX_DIM)
         return eng_fail(err, ENG_ERR_PARAM, "raster size %d x %d outside [1, %d]", d->w, d->h,
                         ENG_MAX_DIM);
-    if (tile < 8 || tile > 256)
-        return eng_fail(err, ENG_ERR_PARAM, "tile size %d outside [8, 256]", tile);
+    if (tile < ENG_TILE_MIN || tile > ENG_TILE_MAX)
+        return eng_fail(err, ENG_ERR_PARAM, "tile size %d outside [%d, %d]", tile, ENG_TILE_MIN, ENG_TILE_MAX);
     if (d->cull != ENG_CULL_NONE && d->cull != ENG_CULL_BACK && d->cull != ENG_CULL_FRONT)
         return eng_fail(err, ENG_ERR_PARAM, "unknown cull mode %d", (int)d->cull);
     eng_raster *r = calloc(1, sizeof *r);
@@ -414,7 +417,7 @@ eng_result eng_raster_draw(eng_raster *r, const eng_mesh *m, eng_error *err)
     size_t base = r->nv;
     vtx *vs = r->v + base;
     const double (*vp)[4] = (const double (*)[4])r->vp;
-    #pragma omp parallel for schedule(static) if (m->nv >= 16384)
+    #pragma omp parallel for schedule(static) if (m->nv >= PARALLEL_MIN_VERTICES)
     for (int i = 0; i < m->nv; i++) {
         vtx *v = &vs[i];
         const double *p = m->pos + 3 * (size_t)i;
@@ -642,6 +645,24 @@ static void tile_resolve_depth(const eng_raster *r, int tile, const int32_t *tb,
         }
 }
 
+/* The depth-tested pass, one tile per task in the thread's scratch, resolved
+ * into gb if it is not NULL, else into depth. */
+static void raster_visible(const eng_raster *r, eng_gbuffer *gb, float *depth)
+{
+    size_t T2 = (size_t)r->grid.size * r->grid.size;
+    #pragma omp parallel for schedule(dynamic, 1)
+    for (int t = 0; t < r->grid.count; t++) {
+        int tid = omp_get_thread_num();
+        double *zb = r->zbuf + tid * T2;
+        int32_t *tb = r->tbuf + tid * T2;
+        tile_raster(r, t, MODE_DEPTH_TEST, zb, tb, NULL);
+        if (gb)
+            tile_resolve_gbuffer(r, t, tb, gb);
+        else
+            tile_resolve_depth(r, t, tb, depth);
+    }
+}
+
 eng_result eng_raster_gbuffer(eng_raster *r, eng_gbuffer *gb, eng_error *err)
 {
     if (!r || !gb)
@@ -654,15 +675,7 @@ eng_result eng_raster_gbuffer(eng_raster *r, eng_gbuffer *gb, eng_error *err)
     eng_result res = raster_prepare(r, err);
     if (res)
         return res;
-    size_t T2 = (size_t)r->grid.size * r->grid.size;
-    #pragma omp parallel for schedule(dynamic, 1)
-    for (int t = 0; t < r->grid.count; t++) {
-        int tid = omp_get_thread_num();
-        double *zb = r->zbuf + tid * T2;
-        int32_t *tb = r->tbuf + tid * T2;
-        tile_raster(r, t, MODE_DEPTH_TEST, zb, tb, NULL);
-        tile_resolve_gbuffer(r, t, tb, gb);
-    }
+    raster_visible(r, gb, NULL);
     gb->grid = r->grid;
     return ENG_OK;
 }
@@ -674,15 +687,7 @@ eng_result eng_raster_depth(eng_raster *r, float *depth, eng_error *err)
     eng_result res = raster_prepare(r, err);
     if (res)
         return res;
-    size_t T2 = (size_t)r->grid.size * r->grid.size;
-    #pragma omp parallel for schedule(dynamic, 1)
-    for (int t = 0; t < r->grid.count; t++) {
-        int tid = omp_get_thread_num();
-        double *zb = r->zbuf + tid * T2;
-        int32_t *tb = r->tbuf + tid * T2;
-        tile_raster(r, t, MODE_DEPTH_TEST, zb, tb, NULL);
-        tile_resolve_depth(r, t, tb, depth);
-    }
+    raster_visible(r, NULL, depth);
     return ENG_OK;
 }
 
