@@ -14,24 +14,23 @@
 #include <string.h>
 
 /* Units: SI = file value * scale. */
-#define MM 1e-3                     /* the built-ins write x * 1e-3: the same rounding */
+#define MM 1e-3 /* the built-ins write x * 1e-3: the same rounding */
 #define UM 1e-6
-#define PER_MM 1e3                  /* rad/mm to rad/m */
+#define PER_MM 1e3 /* rad/mm to rad/m */
 
 /* Limits that eng_scene_check or alf would also refuse, said here with the
  * key's position. */
-#define SF_MAX_SLITS 100000         /* alf_transformer_create's slit count */
-#define SF_MAX_LOG_DECADES 20       /* eng_scene_check's log tonemap range */
-#define SF_RENDER_DIM 512           /* the built-ins' render width and height (eng_scene.c) */
+#define SF_MAX_SLITS 100000   /* alf_transformer_create's slit count */
+#define SF_MAX_LOG_DECADES 20 /* eng_scene_check's log tonemap range */
+#define SF_RENDER_DIM 512     /* the built-ins' render width and height (eng_scene.c) */
 /* alf_occluder wants an orthonormal frame: a typo here would shear the
  * pattern, while typed decimals like (0.6, 0.8, 0) still pass. */
 #define SF_UNIT_EPS 1e-9
 
 /* An object whose "type" (one of names) picks its keys: every key must be in
  * all (whose names the object in messages), then in by_kind[type]. */
-static eng_result typed_keys(const sf *f, const json_t *v, const char *path, const char *const *all,
-                             const char *whose, const char *const *names, const char *const *const *by_kind,
-                             int *kind)
+static eng_result typed_keys(const sf *f, const json_t *v, const char *path, const char *const *all, const char *whose,
+                             const char *const *names, const char *const *const *by_kind, int *kind)
 {
     char what[48];
     TRY(eng_sf_check_keys(f, v, path, all, whose));
@@ -55,16 +54,16 @@ static eng_result auto_key(const sf *f, const json_t *obj, const char *path, con
 
 /* ------------------------------------------------------- camera, screen */
 
-static const char *const proj_names[] = { "perspective", "ortho", NULL };
+static const char *const proj_names[] = {"perspective", "ortho", NULL};
 
 static eng_result parse_camera(const sf *f, const json_t *v, const char *path, eng_camera *c)
 {
-    static const char *const all[] = { "projection", "eye_mm", "target_mm", "up", "fovy_deg", "aspect",
-                                       "size_mm", "znear_mm", "zfar_mm", NULL };
-    static const char *const persp[] = { "projection", "eye_mm", "target_mm", "up", "fovy_deg", "aspect",
-                                         "znear_mm", "zfar_mm", NULL };
-    static const char *const ortho[] = { "projection", "eye_mm", "target_mm", "up", "size_mm", "znear_mm",
-                                         "zfar_mm", NULL };
+    static const char *const all[] = {"projection", "eye_mm",  "target_mm", "up",      "fovy_deg",
+                                      "aspect",     "size_mm", "znear_mm",  "zfar_mm", NULL};
+    static const char *const persp[] = {"projection", "eye_mm",   "target_mm", "up", "fovy_deg",
+                                        "aspect",     "znear_mm", "zfar_mm",   NULL};
+    static const char *const ortho[] = {"projection", "eye_mm",   "target_mm", "up",
+                                        "size_mm",    "znear_mm", "zfar_mm",   NULL};
     int proj = ENG_PROJ_PERSPECTIVE;
     TRY(eng_sf_need_object(f, v, path));
     TRY(eng_sf_check_keys(f, v, path, all, "a camera"));
@@ -82,7 +81,7 @@ static eng_result parse_camera(const sf *f, const json_t *v, const char *path, e
         double deg = 0;
         TRY(eng_sf_num_key(f, v, path, "fovy_deg", NUM_REQ, 1.0, &deg, NULL));
         if (!(deg > 0 && deg < 180)) return eng_sf_fail_key(f, path, "fovy_deg", "%g must be in (0, 180)", deg);
-        c->fovy = deg * ENG_PI / 180;   /* the built-ins' order of operations */
+        c->fovy = deg * ENG_PI / 180; /* the built-ins' order of operations */
         TRY(eng_sf_num_key(f, v, path, "aspect", NUM_POS, 1.0, &c->aspect, NULL));
     } else {
         double sz[2];
@@ -99,8 +98,8 @@ static eng_result parse_camera(const sf *f, const json_t *v, const char *path, e
 
 static eng_result parse_screen(const sf *f, const json_t *v, const char *path, eng_scene *s)
 {
-    static const char *const keys[] = { "size_mm", "centre_mm", "normal", "up", NULL };
-    double size[2], centre[3], normal[3], up[3] = { 0, 0, 0 };
+    static const char *const keys[] = {"size_mm", "centre_mm", "normal", "up", NULL};
+    double size[2], centre[3], normal[3], up[3] = {0, 0, 0};
     TRY(eng_sf_need_object(f, v, path));
     TRY(eng_sf_check_keys(f, v, path, keys, "a screen"));
     TRY(eng_sf_vec_key(f, v, path, "size_mm", 2, NUM_REQ | NUM_POS, MM, size, NULL));
@@ -115,11 +114,11 @@ static eng_result parse_screen(const sf *f, const json_t *v, const char *path, e
 
 /* --------------------------------------------------------- meshes, lights */
 
-static const char *const mesh_names[] = { "plane", "box", "room", "wavy", "obj", NULL };
+static const char *const mesh_names[] = {"plane", "box", "room", "wavy", "obj", NULL};
 
 static eng_result parse_wave(const sf *f, const json_t *v, const char *path, eng_wave *w)
 {
-    static const char *const keys[] = { "amp_mm", "k_rad_per_mm", "omega", "phase_deg", NULL };
+    static const char *const keys[] = {"amp_mm", "k_rad_per_mm", "omega", "phase_deg", NULL};
     double k[2];
     TRY(eng_sf_need_object(f, v, path));
     TRY(eng_sf_check_keys(f, v, path, keys, "a wave"));
@@ -182,7 +181,7 @@ static eng_result parse_plane(const sf *f, const json_t *v, const char *path, en
 static eng_result parse_wavy(const sf *f, const json_t *v, const char *path, eng_wavy_desc *d)
 {
     char p[SF_PATH], q[SF_PATH];
-    double sz[2] = { 0, 0 };
+    double sz[2] = {0, 0};
     TRY(eng_sf_vec_key(f, v, path, "centre_mm", 3, 0, MM, d->centre, NULL));
     TRY(eng_sf_vec_key(f, v, path, "u", 3, NUM_NONZERO, 1.0, d->u, NULL));
     TRY(eng_sf_vec_key(f, v, path, "v", 3, NUM_NONZERO, 1.0, d->v, NULL));
@@ -205,19 +204,19 @@ static eng_result parse_wavy(const sf *f, const json_t *v, const char *path, eng
 
 static eng_result parse_mesh(const sf *f, const json_t *v, const char *path, eng_mesh_spec *m)
 {
-    static const char *const all[] = { "type", "albedo", "centre_mm", "u", "v", "size_mm", "div", "res",
-                                       "waves", "path", "scale_mm", "offset_mm", NULL };
-    static const char *const plane[] = { "type", "albedo", "centre_mm", "u", "v", "size_mm", "div", NULL };
-    static const char *const box[] = { "type", "albedo", "centre_mm", "size_mm", "div", NULL };
-    static const char *const wavy[] = { "type", "albedo", "centre_mm", "u", "v", "size_mm", "res", "waves", NULL };
-    static const char *const obj[] = { "type", "albedo", "path", "scale_mm", "offset_mm", NULL };
-    static const char *const *const by_kind[] = { plane, box, box, wavy, obj };
+    static const char *const all[] = {"type", "albedo", "centre_mm", "u",        "v",         "size_mm", "div",
+                                      "res",  "waves",  "path",      "scale_mm", "offset_mm", NULL};
+    static const char *const plane[] = {"type", "albedo", "centre_mm", "u", "v", "size_mm", "div", NULL};
+    static const char *const box[] = {"type", "albedo", "centre_mm", "size_mm", "div", NULL};
+    static const char *const wavy[] = {"type", "albedo", "centre_mm", "u", "v", "size_mm", "res", "waves", NULL};
+    static const char *const obj[] = {"type", "albedo", "path", "scale_mm", "offset_mm", NULL};
+    static const char *const *const by_kind[] = {plane, box, box, wavy, obj};
     int kind = 0;
     TRY(eng_sf_need_object(f, v, path));
     TRY(typed_keys(f, v, path, all, "a mesh", mesh_names, by_kind, &kind));
     memset(m, 0, sizeof *m);
     m->kind = (eng_mesh_kind)kind;
-    double alb[3] = { ENG_DEFAULT_ALBEDO, ENG_DEFAULT_ALBEDO, ENG_DEFAULT_ALBEDO };
+    double alb[3] = {ENG_DEFAULT_ALBEDO, ENG_DEFAULT_ALBEDO, ENG_DEFAULT_ALBEDO};
     TRY(eng_sf_vec_key(f, v, path, "albedo", 3, NUM_UNIT, 1.0, alb, NULL));
     for (int c = 0; c < 3; c++) m->albedo[c] = (float)alb[c];
     switch (m->kind) {
@@ -239,7 +238,7 @@ static eng_result parse_mesh(const sf *f, const json_t *v, const char *path, eng
 
 static eng_result parse_light(const sf *f, const json_t *v, const char *path, eng_light *l)
 {
-    static const char *const keys[] = { "position_mm", "power", "visible", NULL };
+    static const char *const keys[] = {"position_mm", "power", "visible", NULL};
     TRY(eng_sf_need_object(f, v, path));
     TRY(eng_sf_check_keys(f, v, path, keys, "a light"));
     memset(l, 0, sizeof *l);
@@ -276,7 +275,7 @@ static eng_result light_fn(const sf *f, const json_t *v, const char *p, void *ou
 
 /* ------------------------------------------------------ occluder, source */
 
-static const char *const tx_names[] = { "open", "slits", "pinholes", "sin_grating", "bin_grating", "lens", NULL };
+static const char *const tx_names[] = {"open", "slits", "pinholes", "sin_grating", "bin_grating", "lens", NULL};
 
 /* The keys of each kind but open (center_mm is read for all). */
 static eng_result parse_axis_kind(const sf *f, const json_t *v, const char *path, alf_tx_desc *d)
@@ -286,8 +285,8 @@ static eng_result parse_axis_kind(const sf *f, const json_t *v, const char *path
     case ALF_TX_SLITS:
         TRY(eng_sf_num_key(f, v, path, "width_mm", NUM_REQ | NUM_POS, MM, &d->width, NULL));
         TRY(eng_sf_int_key(f, v, path, "count", 0, 1, SF_MAX_SLITS, &d->count));
-        TRY(eng_sf_num_key(f, v, path, "separation_mm", (d->count > 1 ? NUM_REQ : 0) | NUM_POS, MM,
-                           &d->separation, NULL));
+        TRY(eng_sf_num_key(f, v, path, "separation_mm", (d->count > 1 ? NUM_REQ : 0) | NUM_POS, MM, &d->separation,
+                           NULL));
         if (d->count > 1 && d->separation < d->width)
             return eng_sf_fail_key(f, path, "separation_mm", "%g is less than width_mm %g (slits overlap)",
                                    d->separation / MM, d->width / MM);
@@ -319,15 +318,15 @@ static eng_result parse_axis_kind(const sf *f, const json_t *v, const char *path
 
 static eng_result parse_axis(const sf *f, const json_t *v, const char *path, alf_tx_desc *d)
 {
-    static const char *const all[] = { "type", "center_mm", "width_mm", "separation_mm", "count", "pitch_mm",
-                                       "duty", "modulation", "focal_mm", NULL };
-    static const char *const open[] = { "type", "center_mm", NULL };
-    static const char *const slits[] = { "type", "center_mm", "width_mm", "count", "separation_mm", NULL };
-    static const char *const pinholes[] = { "type", "center_mm", "separation_mm", NULL };
-    static const char *const sin[] = { "type", "center_mm", "width_mm", "pitch_mm", "modulation", NULL };
-    static const char *const bin[] = { "type", "center_mm", "width_mm", "pitch_mm", "duty", NULL };
-    static const char *const lens[] = { "type", "center_mm", "width_mm", "focal_mm", NULL };
-    static const char *const *const by_kind[] = { open, slits, pinholes, sin, bin, lens };
+    static const char *const all[] = {"type",     "center_mm", "width_mm",   "separation_mm", "count",
+                                      "pitch_mm", "duty",      "modulation", "focal_mm",      NULL};
+    static const char *const open[] = {"type", "center_mm", NULL};
+    static const char *const slits[] = {"type", "center_mm", "width_mm", "count", "separation_mm", NULL};
+    static const char *const pinholes[] = {"type", "center_mm", "separation_mm", NULL};
+    static const char *const sin[] = {"type", "center_mm", "width_mm", "pitch_mm", "modulation", NULL};
+    static const char *const bin[] = {"type", "center_mm", "width_mm", "pitch_mm", "duty", NULL};
+    static const char *const lens[] = {"type", "center_mm", "width_mm", "focal_mm", NULL};
+    static const char *const *const by_kind[] = {open, slits, pinholes, sin, bin, lens};
     int kind = 0;
     TRY(eng_sf_need_object(f, v, path));
     TRY(typed_keys(f, v, path, all, "an occluder axis", tx_names, by_kind, &kind));
@@ -356,7 +355,7 @@ static eng_result axis_key(const sf *f, const json_t *v, const char *path, const
 
 static eng_result parse_occluder(const sf *f, const json_t *v, const char *path, eng_scene *s)
 {
-    static const char *const keys[] = { "origin_mm", "u", "v", "x", "y", NULL };
+    static const char *const keys[] = {"origin_mm", "u", "v", "x", "y", NULL};
     if (json_is_null(v)) {
         s->has_occluder = 0;
         return ENG_OK;
@@ -379,24 +378,25 @@ static eng_result parse_occluder(const sf *f, const json_t *v, const char *path,
     return ENG_OK;
 }
 
-static const char *const src_names[] = { "plane", "point", NULL };
+static const char *const src_names[] = {"plane", "point", NULL};
 
 static eng_result parse_source(const sf *f, const json_t *v, const char *path, eng_scene *s)
 {
-    static const char *const all[] = { "type", "direction", "position_mm", "scale", NULL };
-    static const char *const plane[] = { "type", "direction", "scale", NULL };
-    static const char *const point[] = { "type", "position_mm", "scale", NULL };
-    static const char *const *const by_kind[] = { plane, point };
+    static const char *const all[] = {"type", "direction", "position_mm", "scale", NULL};
+    static const char *const plane[] = {"type", "direction", "scale", NULL};
+    static const char *const point[] = {"type", "position_mm", "scale", NULL};
+    static const char *const *const by_kind[] = {plane, point};
     int kind = 0;
     TRY(eng_sf_need_object(f, v, path));
     TRY(typed_keys(f, v, path, all, "a source", src_names, by_kind, &kind));
     alf_source src;
     memset(&src, 0, sizeof src);
     src.kind = (alf_source_kind)kind;
-    if (kind == ALF_SOURCE_PLANE)
+    if (kind == ALF_SOURCE_PLANE) {
         TRY(eng_sf_vec_key(f, v, path, "direction", 3, NUM_REQ | NUM_NONZERO, 1.0, src.dir, NULL));
-    else
+    } else {
         TRY(eng_sf_vec_key(f, v, path, "position_mm", 3, NUM_REQ, MM, src.pos, NULL));
+    }
     double scale = 1.0;
     TRY(eng_sf_num_key(f, v, path, "scale", NUM_NONNEG, 1.0, &scale, NULL));
     s->source = src;
@@ -406,12 +406,11 @@ static eng_result parse_source(const sf *f, const json_t *v, const char *path, e
 
 /* ------------------------------------------------ wavelengths, shading */
 
-static eng_result parse_wavelengths(const sf *f, const json_t *v, const char *path, alf_spectrum *sp,
-                                    int *autocount)
+static eng_result parse_wavelengths(const sf *f, const json_t *v, const char *path, alf_spectrum *sp, int *autocount)
 {
-    static const char *const all[] = { "nm", "count", "from_nm", "to_nm", NULL };
-    static const char *const one[] = { "nm", NULL };
-    static const char *const band[] = { "count", "from_nm", "to_nm", NULL };
+    static const char *const all[] = {"nm", "count", "from_nm", "to_nm", NULL};
+    static const char *const one[] = {"nm", NULL};
+    static const char *const band[] = {"count", "from_nm", "to_nm", NULL};
     char p[SF_PATH];
     alf_error ae;
     int n = 1;
@@ -427,8 +426,12 @@ static eng_result parse_wavelengths(const sf *f, const json_t *v, const char *pa
         /* "auto": the planner's colour test picks it (ENG_AUTO_WAVELENGTHS until it runs) */
         int is_auto;
         TRY(auto_key(f, v, path, "count", "\"%s\" must be \"auto\" or an integer", &is_auto));
-        if (is_auto) *autocount = 1, n = ENG_AUTO_WAVELENGTHS;
-        else TRY(eng_sf_int_key(f, v, path, "count", 1, 2, ALF_MAX_WAVELENGTHS, &n));
+        if (is_auto) {
+            *autocount = 1;
+            n = ENG_AUTO_WAVELENGTHS;
+        } else {
+            TRY(eng_sf_int_key(f, v, path, "count", 1, 2, ALF_MAX_WAVELENGTHS, &n));
+        }
         TRY(eng_sf_num_key(f, v, path, "from_nm", NUM_REQ | NUM_POS, 1.0, &lo, NULL));
         TRY(eng_sf_num_key(f, v, path, "to_nm", NUM_REQ | NUM_POS, 1.0, &hi, NULL));
         if (!(hi > lo)) return eng_sf_fail_key(f, path, "to_nm", "%g must be > from_nm %g", hi, lo);
@@ -438,15 +441,15 @@ static eng_result parse_wavelengths(const sf *f, const json_t *v, const char *pa
     return ENG_OK;
 }
 
-static const char *const shade_names[] = { "surface", "lens_edge", "fabric", NULL };
+static const char *const shade_names[] = {"surface", "lens_edge", "fabric", NULL};
 
 static eng_result parse_shading(const sf *f, const json_t *v, const char *path, eng_scene *s)
 {
-    static const char *const all[] = { "type", "focal_mm", "pixel_pitch_um", NULL };
-    static const char *const surface[] = { "type", NULL };
-    static const char *const lens[] = { "type", "focal_mm", "pixel_pitch_um", NULL };
-    static const char *const fabric[] = { "type", "pixel_pitch_um", NULL };
-    static const char *const *const by_kind[] = { surface, lens, fabric };
+    static const char *const all[] = {"type", "focal_mm", "pixel_pitch_um", NULL};
+    static const char *const surface[] = {"type", NULL};
+    static const char *const lens[] = {"type", "focal_mm", "pixel_pitch_um", NULL};
+    static const char *const fabric[] = {"type", "pixel_pitch_um", NULL};
+    static const char *const *const by_kind[] = {surface, lens, fabric};
     int kind = 0;
     double focal = 0, pitch = 0;
     if (json_is_string(v)) {
@@ -459,8 +462,7 @@ static eng_result parse_shading(const sf *f, const json_t *v, const char *path, 
         TRY(eng_sf_num_key(f, v, path, "focal_mm", focal_flags, MM, &focal, NULL));
         TRY(eng_sf_num_key(f, v, path, "pixel_pitch_um", NUM_POS, UM, &pitch, NULL));
     }
-    if (kind == ENG_SHADE_LENS_EDGE && !(focal > 0))
-        return eng_sf_missing(f, path, "focal_mm (shading \"lens_edge\")");
+    if (kind == ENG_SHADE_LENS_EDGE && !(focal > 0)) return eng_sf_missing(f, path, "focal_mm (shading \"lens_edge\")");
     s->shading = (eng_shading)kind;
     s->focal = focal;
     s->pixel_pitch = pitch;
@@ -469,8 +471,8 @@ static eng_result parse_shading(const sf *f, const json_t *v, const char *path, 
 
 /* --------------------------------------------------------------- render */
 
-static const char *const method_names[] = { "brute", "separable", "table", NULL };
-static const char *const tone_names[] = { "exposure", "log", NULL };
+static const char *const method_names[] = {"brute", "separable", "table", NULL};
+static const char *const tone_names[] = {"exposure", "log", NULL};
 
 /* The built-ins' render defaults: a section replaces them all. */
 static void render_defaults(eng_render_settings *r)
@@ -483,8 +485,8 @@ static void render_defaults(eng_render_settings *r)
 
 static eng_result parse_render(const sf *f, const json_t *v, const char *path, eng_render_settings *r)
 {
-    static const char *const keys[] = { "width", "height", "method", "samples", "tol", "exposure", "tonemap",
-                                        "log_range", "tile", NULL };
+    static const char *const keys[] = {"width",    "height",  "method",    "samples", "tol",
+                                       "exposure", "tonemap", "log_range", "tile",    NULL};
     int m = ALF_METHOD_TABLE, t = ENG_TONE_EXPOSURE, is_auto;
     TRY(eng_sf_need_object(f, v, path));
     TRY(eng_sf_check_keys(f, v, path, keys, "render"));
@@ -528,10 +530,9 @@ static eng_result parse_base(const sf *f, const json_t *root, eng_scene *s, int 
     }
     s->source_scale = 1.0;
     render_defaults(&s->render);
-    static const char *const required[] = { "meshes", "wavelengths", NULL };
+    static const char *const required[] = {"meshes", "wavelengths", NULL};
     for (int i = 0; required[i]; i++)
-        if (!json_object_get(root, required[i]))
-            return eng_sf_fail(f, "", "missing key %s (no \"base\")", required[i]);
+        if (!json_object_get(root, required[i])) return eng_sf_fail(f, "", "missing key %s (no \"base\")", required[i]);
     if (!json_object_get(root, "camera") && !json_object_get(root, "screen"))
         return eng_sf_fail(f, "", "missing key camera or screen (no \"base\")");
     if (json_object_get(root, "occluder") && !json_is_null(json_object_get(root, "occluder")) &&
@@ -577,12 +578,11 @@ static eng_result parse_view(const sf *f, const json_t *root, eng_scene *s)
 
 static eng_result parse_scene(sf *f, const json_t *root, eng_scene *s)
 {
-    static const char *const keys[] = { "name", "base", "camera", "screen", "meshes", "lights", "ambient",
-                                        "occluder", "source", "wavelengths", "shading", "time", "shadows",
-                                        "render", NULL };
+    static const char *const keys[] = {"name",    "base",    "camera",   "screen", "meshes",
+                                       "lights",  "ambient", "occluder", "source", "wavelengths",
+                                       "shading", "time",    "shadows",  "render", NULL};
     json_t *v;
-    if (!json_is_object(root))
-        return eng_sf_fail(f, "", "the top level must be an object, got %s", eng_sf_what(root));
+    if (!json_is_object(root)) return eng_sf_fail(f, "", "the top level must be an object, got %s", eng_sf_what(root));
     TRY(eng_sf_check_keys(f, root, "", keys, "a scene"));
 
     memset(s, 0, sizeof *s);
@@ -592,13 +592,11 @@ static eng_result parse_scene(sf *f, const json_t *root, eng_scene *s)
     TRY(parse_view(f, root, s));
     if ((v = json_object_get(root, "meshes"))) {
         memset(s->meshes, 0, sizeof s->meshes);
-        TRY(parse_list(f, v, "meshes", ENG_SCENE_MAX_MESHES, s->meshes, sizeof s->meshes[0], mesh_fn,
-                       &s->nmeshes));
+        TRY(parse_list(f, v, "meshes", ENG_SCENE_MAX_MESHES, s->meshes, sizeof s->meshes[0], mesh_fn, &s->nmeshes));
     }
     if ((v = json_object_get(root, "lights"))) {
         memset(s->lights, 0, sizeof s->lights);
-        TRY(parse_list(f, v, "lights", ENG_SCENE_MAX_LIGHTS, s->lights, sizeof s->lights[0], light_fn,
-                       &s->nlights));
+        TRY(parse_list(f, v, "lights", ENG_SCENE_MAX_LIGHTS, s->lights, sizeof s->lights[0], light_fn, &s->nlights));
     }
     TRY(eng_sf_vec_key(f, root, "", "ambient", 3, NUM_NONNEG, 1.0, s->ambient, NULL));
     if ((v = json_object_get(root, "occluder"))) TRY(parse_occluder(f, v, "occluder", s));
@@ -624,14 +622,13 @@ eng_result eng_scene_load(const char *path, eng_scene *s, eng_error *err)
         return r;
     }
     eng_scene *tmp = malloc(sizeof *tmp);
-    if (!tmp) r = eng_fail(err, ENG_ERR_ALLOC, "out of memory for a scene");
-    else r = parse_scene(&f, root, tmp);
+    r = tmp ? parse_scene(&f, root, tmp) : eng_fail(err, ENG_ERR_ALLOC, "out of memory for a scene");
     if (!r) {
         eng_error ce;
         r = eng_scene_check(tmp, &ce);
         if (r) eng_fail(err, r, "%s: %s", f.name, ce.msg);
-        else *s = *tmp;
     }
+    if (!r) *s = *tmp;
     free(tmp);
     json_decref(root);
     eng_sf_close(&f);

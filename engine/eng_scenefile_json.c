@@ -15,10 +15,10 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define SF_MAX_BYTES (16L << 20)    /* a scene file is a few kB; refuse runaway input */
-#define SF_MAX_POS 65536            /* positions recorded; beyond, messages fall back to a parent */
-#define SF_MAX_DEPTH 4096           /* the scanner's recursion; jansson's own limit is lower */
-#define SF_READ_CHUNK 4096          /* bytes added to the buffer per read */
+#define SF_MAX_BYTES (16L << 20) /* a scene file is a few kB; refuse runaway input */
+#define SF_MAX_POS 65536         /* positions recorded; beyond, messages fall back to a parent */
+#define SF_MAX_DEPTH 4096        /* the scanner's recursion; jansson's own limit is lower */
+#define SF_READ_CHUNK 4096       /* bytes added to the buffer per read */
 
 /* ------------------------------------------------------------ positions */
 
@@ -28,14 +28,18 @@ typedef struct sf_scan {
     size_t n, i;
     int line, col;
     char path[SF_PATH];
-    int deep;               /* > 0 while the path overflowed: record nothing */
+    int deep; /* > 0 while the path overflowed: record nothing */
 } sf_scan;
 
 static void scan_adv(sf_scan *s)
 {
     unsigned char c = (unsigned char)s->t[s->i++];
-    if (c == '\n') s->line++, s->col = 1;
-    else if ((c & 0xC0) != 0x80) s->col++;  /* columns in characters, like jansson */
+    if (c == '\n') {
+        s->line++;
+        s->col = 1;
+    } else if ((c & 0xC0) != 0x80) {
+        s->col++; /* columns in characters, like jansson */
+    }
 }
 
 static void scan_ws(sf_scan *s)
@@ -52,7 +56,17 @@ static void scan_record(sf_scan *s, int line, int col)
     char *p = malloc(l + 1);
     if (!p) return;
     memcpy(p, s->path, l + 1);
-    f->pos[f->npos++] = (sf_pos){ p, line, col };
+    f->pos[f->npos++] = (sf_pos){p, line, col};
+}
+
+/* Appends c to the path at *k unless that would overflow it: then *over. */
+static void path_put(sf_scan *s, size_t *k, char c, int *over)
+{
+    if (*k + 1 >= SF_PATH) {
+        *over = 1;
+        return;
+    }
+    s->path[(*k)++] = c;
 }
 
 /* A string token. With key set, its text (simple escapes undone) is appended
@@ -64,22 +78,15 @@ static int scan_string(sf_scan *s, int key, int *over)
     *over = 0;
     if (s->i >= s->n || s->t[s->i] != '"') return 0;
     scan_adv(s);
-    if (key && l) {
-        if (k + 1 < SF_PATH) s->path[k++] = '.';
-        else *over = 1;
-    }
+    if (key && l) path_put(s, &k, '.', over);
     while (s->i < s->n && s->t[s->i] != '"') {
         char c = s->t[s->i];
         if (c == '\\' && s->i + 1 < s->n) {
             scan_adv(s);
             c = s->t[s->i];
-            if (c == 'n') c = '\n';
-            else if (c == 't') c = '\t';
+            c = c == 'n' ? '\n' : c == 't' ? '\t' : c;
         }
-        if (key) {
-            if (k + 1 < SF_PATH) s->path[k++] = c;
-            else *over = 1;
-        }
+        if (key) path_put(s, &k, c, over);
         scan_adv(s);
     }
     s->path[k] = 0;
@@ -205,8 +212,7 @@ static eng_result sf_vfail(const sf *f, const char *path, const char *fmt, va_li
     vsnprintf(what, sizeof what, fmt, ap);
     int line, col;
     sf_lookup(f, path, &line, &col);
-    if (path[0])
-        return eng_fail(f->err, ENG_ERR_PARSE, "%s:%d:%d: %s: %s", f->name, line, col, path, what);
+    if (path[0]) return eng_fail(f->err, ENG_ERR_PARSE, "%s:%d:%d: %s: %s", f->name, line, col, path, what);
     return eng_fail(f->err, ENG_ERR_PARSE, "%s:%d:%d: %s", f->name, line, col, what);
 }
 
@@ -237,14 +243,12 @@ eng_result eng_sf_missing(const sf *f, const char *path, const char *key)
 
 void eng_sf_join(char dst[SF_PATH], const char *parent, const char *key)
 {
-    if (snprintf(dst, SF_PATH, "%s%s%s", parent, parent[0] ? "." : "", key) >= SF_PATH)
-        dst[SF_PATH - 1] = 0;
+    if (snprintf(dst, SF_PATH, "%s%s%s", parent, parent[0] ? "." : "", key) >= SF_PATH) dst[SF_PATH - 1] = 0;
 }
 
 void eng_sf_join_idx(char dst[SF_PATH], const char *parent, size_t i)
 {
-    if (snprintf(dst, SF_PATH, "%s[%zu]", parent, i) >= SF_PATH)
-        dst[SF_PATH - 1] = 0;
+    if (snprintf(dst, SF_PATH, "%s[%zu]", parent, i) >= SF_PATH) dst[SF_PATH - 1] = 0;
 }
 
 const char *eng_sf_what(const json_t *v)
@@ -303,17 +307,24 @@ eng_result eng_sf_need_object(const sf *f, const json_t *v, const char *path)
 static eng_result check_range(const sf *f, const char *path, double x, int flags)
 {
     switch (flags & NUM_CHECK) {
-    case NUM_POS: if (!(x > 0)) return eng_sf_fail(f, path, "%g must be > 0", x); break;
-    case NUM_NONNEG: if (!(x >= 0)) return eng_sf_fail(f, path, "%g must be >= 0", x); break;
-    case NUM_DUTY: if (!(x > 0 && x <= 1)) return eng_sf_fail(f, path, "%g must be in (0, 1]", x); break;
-    case NUM_UNIT: if (!(x >= 0 && x <= 1)) return eng_sf_fail(f, path, "%g must be in [0, 1]", x); break;
+    case NUM_POS:
+        if (!(x > 0)) return eng_sf_fail(f, path, "%g must be > 0", x);
+        break;
+    case NUM_NONNEG:
+        if (!(x >= 0)) return eng_sf_fail(f, path, "%g must be >= 0", x);
+        break;
+    case NUM_DUTY:
+        if (!(x > 0 && x <= 1)) return eng_sf_fail(f, path, "%g must be in (0, 1]", x);
+        break;
+    case NUM_UNIT:
+        if (!(x >= 0 && x <= 1)) return eng_sf_fail(f, path, "%g must be in [0, 1]", x);
+        break;
     }
     return ENG_OK;
 }
 
 /* One number at path: finite, in range, and still finite once scaled. */
-static eng_result scaled_number(const sf *f, const json_t *v, const char *path, int flags, double scale,
-                                double *out)
+static eng_result scaled_number(const sf *f, const json_t *v, const char *path, int flags, double scale, double *out)
 {
     TRY(eng_sf_want(f, v, path, json_is_number(v), "a number"));
     double x = json_number_value(v);
@@ -325,8 +336,8 @@ static eng_result scaled_number(const sf *f, const json_t *v, const char *path, 
     return ENG_OK;
 }
 
-eng_result eng_sf_num_key(const sf *f, const json_t *obj, const char *path, const char *key, int flags,
-                          double scale, double *out, int *present)
+eng_result eng_sf_num_key(const sf *f, const json_t *obj, const char *path, const char *key, int flags, double scale,
+                          double *out, int *present)
 {
     char p[SF_PATH];
     json_t *v = json_object_get(obj, key);
@@ -345,10 +356,8 @@ eng_result eng_sf_vec_key(const sf *f, const json_t *obj, const char *path, cons
     if (present) *present = v != NULL;
     if (!v) return flags & NUM_REQ ? eng_sf_missing(f, path, key) : ENG_OK;
     eng_sf_join(p, path, key);
-    if (!json_is_array(v))
-        return eng_sf_fail(f, p, "expected an array of %d numbers, got %s", n, eng_sf_what(v));
-    if ((int)json_array_size(v) != n)
-        return eng_sf_fail(f, p, "expected %d numbers, got %zu", n, json_array_size(v));
+    if (!json_is_array(v)) return eng_sf_fail(f, p, "expected an array of %d numbers, got %s", n, eng_sf_what(v));
+    if ((int)json_array_size(v) != n) return eng_sf_fail(f, p, "expected %d numbers, got %zu", n, json_array_size(v));
     int nonzero = 0;
     for (int i = 0; i < n; i++) {
         json_t *e = json_array_get(v, (size_t)i);
@@ -370,8 +379,8 @@ eng_result eng_sf_int_value(const sf *f, const json_t *v, const char *p, long lo
     return ENG_OK;
 }
 
-eng_result eng_sf_int_key(const sf *f, const json_t *obj, const char *path, const char *key, int req, long lo,
-                          long hi, int *out)
+eng_result eng_sf_int_key(const sf *f, const json_t *obj, const char *path, const char *key, int req, long lo, long hi,
+                          int *out)
 {
     char p[SF_PATH];
     json_t *v = json_object_get(obj, key);
@@ -457,8 +466,11 @@ eng_result eng_sf_open(sf *f, const char *path, eng_error *err, json_t **root)
     f->err = err;
     size_t pl = strlen(path);
     /* Messages must keep room for line, key and value: shorten a long path from the left. */
-    if (pl < sizeof f->name) snprintf(f->name, sizeof f->name, "%s", path);
-    else snprintf(f->name, sizeof f->name, "...%s", path + pl - (sizeof f->name - 4));
+    if (pl < sizeof f->name) {
+        snprintf(f->name, sizeof f->name, "%s", path);
+    } else {
+        snprintf(f->name, sizeof f->name, "...%s", path + pl - (sizeof f->name - 4));
+    }
 
     char *text = NULL;
     TRY(read_text(path, &text, &f->len, err));
@@ -470,7 +482,7 @@ eng_result eng_sf_open(sf *f, const char *path, eng_error *err, json_t **root)
         if (je.line > 0) return eng_fail(err, ENG_ERR_PARSE, "%s:%d:%d: %s", f->name, je.line, je.column, je.text);
         return eng_fail(err, ENG_ERR_PARSE, "%s: %s", f->name, je.text);
     }
-    sf_scan sc = { .f = f, .t = text, .n = f->len, .line = 1, .col = 1 };
+    sf_scan sc = {.f = f, .t = text, .n = f->len, .line = 1, .col = 1};
     scan_value(&sc, 0);
     return ENG_OK;
 }

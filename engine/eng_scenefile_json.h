@@ -14,10 +14,14 @@
 
 #include <jansson.h>
 
-#define SF_PATH 160                 /* longest key path kept for messages */
-#define SF_MAX_INT 1000000          /* samples, counts: far beyond anything renderable */
+#define SF_PATH 160        /* longest key path kept for messages */
+#define SF_MAX_INT 1000000 /* samples, counts: far beyond anything renderable */
 
-#define TRY(x) do { eng_result r_ = (x); if (r_) return r_; } while (0)
+#define TRY(x)               \
+    do {                     \
+        eng_result r_ = (x); \
+        if (r_) return r_;   \
+    } while (0)
 
 typedef struct sf_pos {
     char *path;
@@ -26,8 +30,8 @@ typedef struct sf_pos {
 
 /* One scene file being read. */
 typedef struct sf {
-    char name[112];         /* the file as messages name it */
-    const char *path;       /* as given, for the directory of relative OBJ paths */
+    char name[112];   /* the file as messages name it */
+    const char *path; /* as given, for the directory of relative OBJ paths */
     const char *text;
     size_t len;
     sf_pos *pos;
@@ -74,28 +78,28 @@ eng_result eng_sf_check_keys(const sf *f, const json_t *obj, const char *path, c
 
 /* Flags for number readers: one range check, and what else is asked. */
 enum {
-    NUM_ANY = 0,    /* finite */
-    NUM_POS,        /* > 0 */
-    NUM_NONNEG,     /* >= 0 */
-    NUM_DUTY,       /* (0, 1] */
-    NUM_UNIT,       /* [0, 1] */
+    NUM_ANY = 0, /* finite */
+    NUM_POS,     /* > 0 */
+    NUM_NONNEG,  /* >= 0 */
+    NUM_DUTY,    /* (0, 1] */
+    NUM_UNIT,    /* [0, 1] */
     NUM_CHECK = 7,
-    NUM_REQ = 8,    /* key must be present */
+    NUM_REQ = 8,     /* key must be present */
     NUM_NONZERO = 16 /* vectors: not all zero */
 };
 
 /* obj.key, a number, times scale into *out; absent: *out untouched (and an
  * error if NUM_REQ). *present (may be NULL) says which. */
-eng_result eng_sf_num_key(const sf *f, const json_t *obj, const char *path, const char *key, int flags,
-                          double scale, double *out, int *present);
+eng_result eng_sf_num_key(const sf *f, const json_t *obj, const char *path, const char *key, int flags, double scale,
+                          double *out, int *present);
 /* obj.key, an array of n (at most 4) numbers, each times scale. */
 eng_result eng_sf_vec_key(const sf *f, const json_t *obj, const char *path, const char *key, int n, int flags,
                           double scale, double *out, int *present);
 /* An integer in lo..hi; the _key readers leave *out untouched when the key is
  * absent (an error if req). */
 eng_result eng_sf_int_value(const sf *f, const json_t *v, const char *p, long lo, long hi, int *out);
-eng_result eng_sf_int_key(const sf *f, const json_t *obj, const char *path, const char *key, int req, long lo,
-                          long hi, int *out);
+eng_result eng_sf_int_key(const sf *f, const json_t *obj, const char *path, const char *key, int req, long lo, long hi,
+                          int *out);
 eng_result eng_sf_bool_key(const sf *f, const json_t *obj, const char *path, const char *key, int *out);
 /* A string that must be one of names (NULL-terminated): its index. */
 eng_result eng_sf_enum_value(const sf *f, const json_t *v, const char *p, const char *const *names, int *out);
