@@ -22,7 +22,7 @@ TESTS    = $(TEST_SRC:tests/%.c=$(B)/tests/%)
 PROGS    = $(B)/alf-probe $(B)/alf-render $(B)/alf-view $(B)/alf-bench
 PROGS   := $(filter $(patsubst demos/%.c,$(B)/%,$(wildcard demos/alf-*.c)),$(PROGS))
 
-.PHONY: all deps run demo test validate sanitize golden-update clean bench chart install
+.PHONY: all deps run demo test validate sanitize golden-update clean bench chart install gen-scenes
 # Keep objects: they are not intermediates to delete after linking.
 .SECONDARY:
 all: $(B)/.deps $(B)/libalf.a $(B)/libeng.a $(PROGS) $(TESTS)
@@ -65,6 +65,15 @@ $(B)/alf-view: $(B)/obj/demos/alf-view.o $(B)/libeng.a $(B)/libalf.a
 
 $(B)/tests/%: $(B)/obj/tests/%.o $(B)/libeng.a $(B)/libalf.a
 	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@
+
+# The built-ins as scene files into build/scenes, each loaded back; the
+# shipped assets/scenes/*.json are these (copy them over when a built-in changes).
+gen-scenes: $(B)/gen_scenes
+	@mkdir -p $(B)/scenes
+	$(B)/gen_scenes $(B)/scenes
+	@for f in $(B)/scenes/*.json; do cmp -s $$f assets/scenes/$${f##*/} || echo "differs from assets/scenes: $$f"; done
+$(B)/gen_scenes: $(B)/obj/tests/gen_scenes.o $(B)/libeng.a $(B)/libalf.a
 	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@
 
 SCENES = young aperture box wavy lens fabric

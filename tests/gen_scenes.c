@@ -4,9 +4,9 @@
  * change; tests/test_scenefile.c checks that the files still load to scenes
  * equal to the built-ins.
  *
- *   gcc -std=c11 -O2 -fopenmp -D_POSIX_C_SOURCE=200809L -Ialf -Iengine -I/usr/include/stb \
- *       tests/gen_scenes.c engine/eng_*.c alf/[a-z]*.c -ljansson -lfftw3 -lm -o build/gen_scenes
- *   build/gen_scenes [OUTDIR]      (default assets/scenes)
+ *   make gen-scenes                 builds build/gen_scenes, writes build/scenes/NAME.json
+ *                                   and names each that differs from assets/scenes
+ *   build/gen_scenes [OUTDIR]       (default assets/scenes)
  *
  * Numbers are written in file units (mm, nm, degrees) with the fewest digits
  * that convert back to the built-in's double within 1e-15 relative, so 0.035
