@@ -16,6 +16,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#define GROW_MIN 16     /* first capacity: small arrays skip the 1, 2, 4, 8 reallocations */
+
 /* The codes the engine shares with alf/ read as alf/ says them. */
 const char *eng_result_str(eng_result r)
 {
@@ -42,7 +44,7 @@ int eng_grow(void **p, size_t *cap, size_t need, size_t size)
 {
     if (need <= *cap)
         return 1;
-    size_t n = *cap ? *cap : 16;
+    size_t n = *cap ? *cap : GROW_MIN;
     while (n < need) {
         if (n > SIZE_MAX / 2)
             return 0;
@@ -76,14 +78,15 @@ eng_result eng_tmpfile_open(eng_tmpfile *t, const char *path, eng_error *err)
     if (!t->dest && !(t->dest = strdup(path)))
         return eng_fail(err, ENG_ERR_ALLOC, "out of memory for a file name");
     size_t n = strlen(t->dest);
-    t->tmp = malloc(n + 8);
+    static const char suffix[] = ".XXXXXX";
+    t->tmp = malloc(n + sizeof suffix);
     if (!t->tmp) {
         free(t->dest);
         t->dest = NULL;
         return eng_fail(err, ENG_ERR_ALLOC, "out of memory for a temporary name");
     }
     memcpy(t->tmp, t->dest, n);
-    memcpy(t->tmp + n, ".XXXXXX", 8);
+    memcpy(t->tmp + n, suffix, sizeof suffix);
     /* mkstemp: a fresh name in the destination's directory, so rename is atomic. */
     int fd = mkstemp(t->tmp);
     if (fd < 0) {
