@@ -198,9 +198,13 @@ static void test_temporal(void)
     eng_frame_destroy(fw), eng_frame_destroy(fo);
 }
 
+/* The box at 1024x1024, where its lit spot is some 430 pixels (at 64x64 it
+ * was 2): after the jump the frame must differ from the converged one before
+ * it, and equal a fresh accumulation's first frame. */
 static void test_light_jump(void)
 {
-    int w = 64, h = 64;
+    int w = 1024, h = 1024;
+    size_t n = (size_t)w * h;
     eng_scene_overrides o;
     eng_scene_overrides_init(&o);
     eng_scene s = scene("box", &o, w, h);
@@ -211,6 +215,10 @@ static void test_light_jump(void)
     eng_frame *f = frame_for(&s), *g = frame_for(&s);
     for (int k = 0; k < LEVELS; k++) step(a, &s, 0, 1, f);
     int conv = eng_accum_get_status(a).converged;
+    long lit0 = 0;
+    for (size_t k = 0; k < n; k++) lit0 += f->irr[k] != 0;
+    float *before = malloc(sizeof *before * n);
+    memcpy(before, f->irr, sizeof *before * n);
     o.light_deg[0] = 5;
     o.light_deg[1] = 200;
     o.have_light = 1;
@@ -218,9 +226,21 @@ static void test_light_jump(void)
     step(a, &s2, 0, 1, f);
     int reset = eng_accum_get_status(a).reset;
     step(fresh, &s2, 0, 1, g);
+    long lit1 = 0, moved = 0, stale = 0;
+    for (size_t k = 0; k < n; k++) {
+        lit1 += f->irr[k] != 0;
+        moved += f->irr[k] != before[k];
+        stale += before[k] != 0 && f->irr[k] == before[k];
+    }
+    char what[160];
+    snprintf(what, sizeof what, "%ld lit before, %ld after", lit0, lit1);
+    check_true("light jump: the spot has enough pixels before and after", lit0 >= 300 && lit1 >= 300, what);
+    snprintf(what, sizeof what, "%ld pixels changed; %ld of the old spot's kept their value", moved, stale);
+    check_true("light jump: the frame changed", moved >= 300 && stale == 0, what);
     check_true("light jump: converged before, reset at the jump", conv && reset, "status");
     check_true("light jump: no trace of the old pattern 1 frame after",
-               !memcmp(f->irr, g->irr, sizeof *f->irr * (size_t)w * h), "equals a fresh accumulation's first frame");
+               !memcmp(f->irr, g->irr, sizeof *f->irr * n), "equals a fresh accumulation's first frame");
+    free(before);
     eng_accum_destroy(a), eng_accum_destroy(fresh);
     eng_frame_destroy(f), eng_frame_destroy(g);
 }
