@@ -1,8 +1,12 @@
 /* test_wavelengths.c - the planner's count of wavelengths for white light.
- * eng_scene_plan_wavelengths decides from probes; here the decision is
- * checked on the frames themselves: the chosen count's picture is within the
- * threshold of 31 wavelengths' pixel by pixel, and the next smaller count
- * tried is not. */
+ * eng_scene_plan_wavelengths decides from probes: the chosen count's worst
+ * Delta E there is within the threshold (2.3). Here the decision is also
+ * checked on the frames themselves, every pixel of a 128x128 frame against
+ * 31 wavelengths': the chosen count is within 1.15 times the threshold
+ * (the probes, 4 per finest fringe, miss the worst colours by up to 14 %:
+ * 2.35 and 2.62 are measured), as the README says, and the next smaller
+ * count tried is beyond the threshold. Then the README's table of counts
+ * and Delta E values, at the gallery's 512x512, at the digits it prints. */
 #include "check.h"
 #include "eng_scene.h"
 #include "frames.h"
@@ -67,13 +71,18 @@ static void planned(const char *name, const eng_scene_overrides *o, const char *
     snprintf(nm, sizeof nm, "%s: planned count applied", label);
     snprintf(what, sizeof what, "n %d, spectrum %d, auto %d; %s", c.n, s.spectrum.n, s.spectrum_auto, c.reason);
     check_true(nm, c.n == s.spectrum.n && !s.spectrum_auto && c.ntried > 0, what);
+    int qc = -1;
+    for (int q = 0; q < c.ntried; q++)
+        if (c.tried[q] == c.n) qc = q;
+    snprintf(nm, sizeof nm, "%s: %d wavelengths at the probes vs 31's, dE", label, c.n);
+    check_le(nm, qc >= 0 ? c.delta_e[qc] : INFINITY, c.max_delta_e);
     double *ref = colours(&s, 31), *got = colours(&s, c.n);
     double de = worst_de(got, ref);
-    /* The choice is made on probes (4 per finest fringe); the frame's pixels
-     * are other points of the same pattern, so its worst case may exceed the
-     * probes' by their sampling error: a quarter is allowed, no more. */
+    /* The frame's pixels are other points of the same pattern than the
+     * probes: the README states the chosen count's frame reads within 1.15
+     * times the threshold. */
     snprintf(nm, sizeof nm, "%s: %d wavelengths' frame vs 31's, dE", label, c.n);
-    check_le(nm, de, 1.25 * c.max_delta_e);
+    check_le(nm, de, 1.15 * c.max_delta_e);
     /* the count tried just below the choice fails on the frame too */
     int qb = -1;
     for (int q = 0; q < c.ntried; q++)
@@ -87,6 +96,64 @@ static void planned(const char *name, const eng_scene_overrides *o, const char *
         free(lo);
     }
     free(ref), free(got);
+}
+
+/* The README's table ("Wavelengths"), at the gallery's 512x512: the count
+ * chosen, 7 against 31, and the count tried below the choice (or 31
+ * against 61 where nothing below 31 passes), each to the digits printed. */
+static double tried_de(const alf_spectrum_choice *c, int n)
+{
+    for (int q = 0; q < c->ntried; q++)
+        if (c->tried[q] == n) return c->delta_e[q];
+    return NAN;
+}
+
+static void readme_row(const char *name, double screen_mm, const char *label, int n, double de7, double d7,
+                       int below, double de_below, double d_below, double de_61, double d61)
+{
+    eng_scene_overrides o;
+    eng_scene_overrides_init(&o);
+    o.white = 1;
+    if (screen_mm > 0) o.screen_mm = screen_mm;
+    eng_scene s = scene(name, &o, 512, 512);
+    alf_spectrum_choice c;
+    eng_error e;
+    char nm[128], what[300];
+    if (eng_scene_plan_wavelengths(&s, 0, &c, &e)) {
+        snprintf(nm, sizeof nm, "README %s", label);
+        check_true(nm, 0, e.msg);
+        return;
+    }
+    snprintf(nm, sizeof nm, "README %s: chosen count", label);
+    snprintf(what, sizeof what, "%d (README %d); %s", c.n, n, c.reason);
+    check_true(nm, c.n == n, what);
+    snprintf(nm, sizeof nm, "README %s: 7 vs 31 dE", label);
+    check_near(nm, c.delta_e_7, de7, d7);
+    if (below > 0) {
+        snprintf(nm, sizeof nm, "README %s: %d vs 31 dE", label, below);
+        check_near(nm, tried_de(&c, below), de_below, d_below);
+    }
+    if (de_61 > 0) {
+        /* the reason carries "31 against 61 gives X" */
+        const char *p = strstr(c.reason, "31 against 61 gives ");
+        double v = p ? atof(p + strlen("31 against 61 gives ")) : NAN;
+        snprintf(nm, sizeof nm, "README %s: 31 vs 61 dE", label);
+        check_near(nm, v, de_61, d61);
+    }
+}
+
+static void readme_table(void)
+{
+    /* | Young's, 12 mm screen | 21.6 | 11 (9 gives 8.15) | */
+    readme_row("young", 12, "Young's 12 mm", 11, 21.6, 0.05, 9, 8.15, 0.005, 0, 0);
+    /* | Young's, 40 mm screen | 28.3 | 15 (11 gives 11.9) | */
+    readme_row("young", 40, "Young's 40 mm", 15, 28.3, 0.05, 11, 11.9, 0.05, 0, 0);
+    /* | Young's, 200 mm screen | 26.5 | 31: nothing below it passes (21 gives 3.6); 31 vs 61: 1.4 | */
+    readme_row("young", 0, "Young's 200 mm", 31, 26.5, 0.05, 21, 3.6, 0.05, 1.4, 0.05);
+    /* | lens, edge response | 1.61 | 7 (5 gives 3.4) | */
+    readme_row("lens", 0, "lens", 7, 1.61, 0.005, 5, 3.4, 0.05, 0, 0);
+    /* | fabric | 35 | 31, not converged (31 vs 61: 7.0) | */
+    readme_row("fabric", 0, "fabric", 31, 35, 0.5, 0, 0, 0, 7.0, 0.05);
 }
 
 int main(void)
@@ -134,5 +201,6 @@ int main(void)
         snprintf(what, sizeof what, "n %d, auto %d; %s", c.n, m.spectrum_auto, c.reason);
         check_true("aperture, one wavelength, stays one", !r && c.n == 1 && m.spectrum.n == 1, what);
     }
+    readme_table();
     return check_summary("test_wavelengths");
 }
