@@ -196,7 +196,7 @@ static void test_bound(void)
         {"grating 10 x 0.015 mm", GRATING, GRATING.pitch, 3.5, 1e-4, 0.03},
     };
     cases[1].s.th0 = 5e-3;
-    double tightest = 0;
+    double lo = INFINITY, hi = 0;
     for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++)
         for (size_t k = 0; k < sizeof nfs / sizeof nfs[0]; k++) {
             if (nfs[k] < cases[c].nf_min) continue;
@@ -209,11 +209,15 @@ static void test_bound(void)
             snprintf(lab, sizeof lab, "2 %s N_F %.2g: measured <= bound (ratio %.2f)", cases[c].name,
                      p->x.fresnel_number, e / b);
             check_report(p->x.far_field == 1 && e <= b, lab, "%.3e <= %.3e", e, b);
-            if (c < 2) tightest = fmax(tightest, e / b);
+            /* the README: "measured errors are 0.50-0.57 of the bound from
+             * N_F 0.01 to 0.2" - at the two digits it prints */
+            snprintf(lab, sizeof lab, "2 %s N_F %.2g: measured / bound in the README's 0.50-0.57", cases[c].name,
+                     p->x.fresnel_number);
+            check_report(e / b >= 0.495 && e / b < 0.575, lab, "%.4f in [0.495, 0.575)", e / b);
+            lo = fmin(lo, e / b), hi = fmax(hi, e / b);
             alf_gather_destroy(g);
         }
-    check_report(tightest >= 0.05, "2 slit: the bound is an estimate (max measured / bound)", "%.3f >= 0.05",
-                 tightest);
+    printf("     measured / bound over all cases: %.4f .. %.4f\n", lo, hi);
 }
 
 /* ---------------------------------------------- 3. pushed past its limit */
