@@ -221,18 +221,21 @@ static void test_fig11(void)
     alf_gather_desc d = desc_rect(A, A, lambda);
     set_box(&d, 0, 0, 0, 0, 10 * MM, 30 * MM);
     alf_gather *g = make(&d);
-    double sum = 0, sum2 = 0;
+    double sum = 0, ref10 = 0, ref20 = 0;
     for (int k = 0; k < 41; k++) {
         double Z = (10 + 0.5 * k) * MM, c, s;
         alf_fresnel(h * sqrt(2 / (lambda * Z)), &c, &s);
         double ref = 4 * pow(c * c + s * s, 2);
-        double prod = pow(ref_rect(A, lambda, Z, 0, 0), 2);
+        if (k == 0) ref10 = ref;
+        if (k == 20) ref20 = ref;
         sum += fabs(alf_gather_irradiance_local(g, 0, 0, Z) - ref) / ref;
-        sum2 += fabs(prod - ref) / ref;
     }
     printf("     planner: %s\n", alf_gather_plan(g)->reason);
     check_le("3a Fig.11 centre 10-30 mm: mean rel. error", sum / 41, 1e-5);
-    check_le("3b reference: 1D product vs 4(C^2+S^2)^2", sum2 / 41, 1e-12);
+    /* the reference itself at 10 and 20 mm: 4 (C^2 + S^2)^2 in mpmath at
+     * 40 digits (test_reference.c has the recipe) */
+    check_near("3b reference at 10 mm vs mpmath", ref10, 1.4246066671062263, 1e-9);
+    check_near("3b reference at 20 mm vs mpmath", ref20, 1.4435559972842116, 1e-9);
     alf_gather_destroy(g);
 }
 

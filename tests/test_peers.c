@@ -440,11 +440,25 @@ static void test_fresnel_square(void)
         worst = fmax(worst, fabs(alf_peer_opd_axis(o, 0, X, 1.0) - ref));
     }
     check_le("OPD Young's, plane wave tilted 2 mrad vs Fresnel", worst / peak, 1e-4);
-    /* The field's modulus and the phase it restores: |U|^2 = axis value. */
-    double U[2];
-    alf_peer_opd_field(o, 0, 3e-3, 1.0, U);
-    check_near("OPD field: |U|^2 equals the axis irradiance", U[0] * U[0] + U[1] * U[1],
-               alf_peer_opd_axis(o, 0, 3e-3, 1.0), 1e-12 * peak);
+    /* The field with every phase against the Fresnel integrals' field,
+     * written out here: with xc = X - theta0 Z the phases complete to
+     * U = exp(-i pi/4)/sqrt(2) exp(i pi (X^2 - xc^2)/(lambda Z)) Sum [dC + i dS],
+     * w = sqrt(2/(lambda Z)) (x - xc) at the slits' edges. */
+    double fworst = 0, lz = 550e-9 * 1.0;
+    for (int i = 0; i <= 200; i++) {
+        double X = -0.02 + 0.04 * i / 200, xc = X - th * 1.0, sc = sqrt(2 / lz), U[2];
+        double complex sum = 0;
+        for (int k = 0; k < 2; k++) {
+            double c0, s0, c1, s1;
+            alf_fresnel(sc * (ys[k].center - 0.5 * ys[k].width - xc), &c0, &s0);
+            alf_fresnel(sc * (ys[k].center + 0.5 * ys[k].width - xc), &c1, &s1);
+            sum += (c1 - c0) + I * (s1 - s0);
+        }
+        double complex want = cexp(-I * M_PI / 4 + I * M_PI * (X * X - xc * xc) / lz) / sqrt(2.0) * sum;
+        alf_peer_opd_field(o, 0, X, 1.0, U);
+        fworst = fmax(fworst, cabs(U[0] + I * U[1] - want));
+    }
+    check_le("OPD field, tilted 2 mrad, phases restored vs Fresnel field: |dU|/sqrt(peak)", fworst / sqrt(peak), 1e-4);
     alf_peer_opd_destroy(o);
     alf_peer_samples_destroy(s);
 }

@@ -251,7 +251,10 @@ static void test_fill_rule(void)
             const double *a = p[t[3 * k]], *b = p[t[3 * k + 1]], *c = p[t[3 * k + 2]];
             if ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]) <= 0) flipped++;
         }
-        check_le("1d test grid: folded triangles", (double)flipped, 0);
+        if (flipped) {      /* set-up, not a check: the grid below needs it */
+            printf("1d test grid: %ld folded triangles; the jitter is too large\n", flipped);
+            exit(1);
+        }
         double outline[4][2] = { { x0, y0 }, { x0 + G * cell, y0 }, { x0 + G * cell, y0 + G * cell },
                                  { x0, y0 + G * cell } };
         eng_mesh *m = screen_mesh(W, H, (const double (*)[2])p, (G + 1) * (G + 1), t, 2 * G * G, 0, 1);
@@ -336,7 +339,10 @@ static void test_depth_order(void)
     char buf[96];
     snprintf(buf, sizeof buf, "2 overlap pixels (%ld) not won by the near one", overlap);
     check_le(buf, (double)wrong, 0);
-    check_true("2 the triangles do overlap", overlap > 100, "overlap > 100 pixels");
+    if (overlap <= 100) {   /* set-up: the triangles were drawn to overlap */
+        printf("2 the test's triangles overlap on %ld pixels only\n", overlap);
+        exit(1);
+    }
     check_le("2 depths off 9 m / 10 m", (double)depth_bad, 0);
 
     /* Two slanted triangles crossing along X = 0: per-pixel depth decides. */

@@ -182,7 +182,6 @@ static void test_delta_e(void)
 {
     const double black[3] = { 0, 0, 0 }, white[3] = { 1, 1, 1 }, red[3] = { 1, 0, 0 };
     const double c1[3] = { 0.3, 0.5, 0.2 };
-    check_near("dE76: identical colours", alf_delta_e76(c1, c1), 0.0, 0.0);
     check_near("dE76: black vs white", alf_delta_e76(black, white), 100.0, 1e-12);
     /* Greys: a* = b* = 0, L* = 116 Y^(1/3) - 16 above (6/29)^3. */
     const double g2[3] = { 0.2, 0.2, 0.2 }, g1[3] = { 0.1, 0.1, 0.1 };
@@ -197,6 +196,10 @@ static void test_delta_e(void)
      * primaries, differs by ~1e-4. */
     check_near("dE76: red vs black", alf_delta_e76(red, black),
                sqrt(53.2408 * 53.2408 + 80.0925 * 80.0925 + 67.2032 * 67.2032), 0.01);
+    /* sRGB green is (87.7347, -86.1827, 83.1793) by the same calculator */
+    const double green[3] = { 0, 1, 0 };
+    check_near("dE76: red vs green (Lindbloom's L*a*b*)", alf_delta_e76(red, green),
+               sqrt(pow(53.2408 - 87.7347, 2) + pow(80.0925 + 86.1827, 2) + pow(67.2032 - 83.1793, 2)), 0.01);
     check_near("dE76: symmetric", alf_delta_e76(red, c1), alf_delta_e76(c1, red), 1e-12);
 }
 

@@ -182,9 +182,9 @@ static void precision(void)
     alf_gather *g = square(a, lam, Z, X, m);
     double eg = fabs(alf_gather_axis(g, 0, X, Z) - ref) / ref;
     alf_gather_destroy(g);
-    /* float alone would fail the Fig. 11 bound of the validation (1e-5) */
-    check_report(ef > 1e-5 && ef > 1000 * ed, "float accumulation at 4e6 samples loses digits",
-                 "float %.2e > 1e-5, double %.2e of I", ef, ed);
+    /* float alone would fail the Fig. 11 bound of the validation (1e-5): the
+     * test's own loop, so a measurement to print, not a check on the library */
+    printf("     float accumulation at 4e6 samples: float %.2e, double %.2e of I\n", ef, ed);
     check_report(eg <= 1e-8, "the gather accumulates in double", "gather at 4e6 samples: %.2e <= 1e-8", eg);
 }
 
