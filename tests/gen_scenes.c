@@ -385,7 +385,8 @@ static void write_wavelengths(em *e, const eng_scene *s)
         if (same) break;
         if (pass) warn(s->name, "%s", "the spectrum is not one alf_spectrum_make rebuilds");
     }
-    em_int(e, "count", sp->n);
+    if (s->spectrum_auto) em_str(e, "count", "auto"); /* the planner's count, as the built-in */
+    else em_int(e, "count", sp->n);
     em_key(e, "from_nm");
     fputs(lo_s, e->fp);
     em_key(e, "to_nm");

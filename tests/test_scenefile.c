@@ -172,6 +172,7 @@ static void scene_diff(const eng_scene *a, const eng_scene *b, diff *d)
     d_vec(d, "source.pos", a->source.pos, b->source.pos, 3);
     d_num(d, "source_scale", a->source_scale, b->source_scale);
     d_int(d, "spectrum.n", a->spectrum.n, b->spectrum.n);
+    d_int(d, "spectrum_auto", a->spectrum_auto, b->spectrum_auto);
     for (int i = 0; i < a->spectrum.n && i < b->spectrum.n && i < ALF_MAX_WAVELENGTHS; i++) {
         snprintf(q, sizeof q, "spectrum.lambda[%d]", i), d_num(d, q, a->spectrum.lambda[i], b->spectrum.lambda[i]);
         snprintf(q, sizeof q, "spectrum.weight[%d]", i), d_vec(d, q, a->spectrum.weight[i], b->spectrum.weight[i], 3);
@@ -636,12 +637,100 @@ static void test_syntax(void)
 
 /* --------------------------------------------------- shipped files */
 
+/* The scenes' physical parameters as physics.md section 8 and the README
+ * state them, written down here in SI: each shipped file and each built-in
+ * is checked against these, field by field. (The files are generated from
+ * the built-ins by tests/gen_scenes.c, so comparing the two with each other
+ * only shows the generator ran; it is kept as a consistency check.) */
+typedef struct expect { const char *field; double value; } expect;
+
+static double field_of(const eng_scene *s, const char *f)
+{
+    const alf_occluder *o = &s->occluder;
+    double d[3] = {s->source.pos[0] - o->origin[0], s->source.pos[1] - o->origin[1], s->source.pos[2] - o->origin[2]};
+    if (!strcmp(f, "x.kind")) return o->x.kind;
+    if (!strcmp(f, "y.kind")) return o->y.kind;
+    if (!strcmp(f, "x.width")) return o->x.width;
+    if (!strcmp(f, "y.width")) return o->y.width;
+    if (!strcmp(f, "x.count")) return o->x.count > 1 ? o->x.count : 1;
+    if (!strcmp(f, "y.count")) return o->y.count > 1 ? o->y.count : 1;
+    if (!strcmp(f, "x.separation")) return o->x.separation;
+    if (!strcmp(f, "x.pitch")) return o->x.pitch;
+    if (!strcmp(f, "y.pitch")) return o->y.pitch;
+    if (!strcmp(f, "x.duty")) return o->x.duty;
+    if (!strcmp(f, "y.duty")) return o->y.duty;
+    if (!strcmp(f, "x.focal")) return o->x.focal;
+    if (!strcmp(f, "y.focal")) return o->y.focal;
+    if (!strcmp(f, "source.kind")) return s->source.kind;
+    if (!strcmp(f, "source.distance")) return sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    if (!strcmp(f, "lambda")) return s->spectrum.lambda[0];
+    if (!strcmp(f, "wavelengths")) return s->spectrum.n;
+    if (!strcmp(f, "white.auto")) return s->spectrum_auto;
+    if (!strcmp(f, "band.lo")) return s->spectrum.lambda[0] - 0.5 * (s->spectrum.lambda[1] - s->spectrum.lambda[0]);
+    if (!strcmp(f, "screen.x")) return s->screen[0];
+    if (!strcmp(f, "screen.y")) return s->screen[1];
+    if (!strcmp(f, "screen.Z")) return s->meshes[0].plane.centre[2] - o->origin[2];
+    if (!strcmp(f, "mesh0.size")) return s->meshes[0].box.size[0];
+    if (!strcmp(f, "mesh1.size")) return s->meshes[1].box.size[0];
+    if (!strcmp(f, "room.top - aperture")) return s->meshes[0].box.centre[1] + 0.5 * s->meshes[0].box.size[1] - o->origin[1];
+    if (!strcmp(f, "wavy.size_u")) return s->meshes[0].wavy.size_u;
+    if (!strcmp(f, "wavy.size_v")) return s->meshes[0].wavy.size_v;
+    if (!strcmp(f, "wavy.distance")) return o->origin[1] - s->meshes[0].wavy.centre[1];
+    if (!strcmp(f, "shading")) return s->shading;
+    if (!strcmp(f, "focal")) return s->focal;
+    if (!strcmp(f, "shadows")) return s->shadows;
+    return NAN;
+}
+
+#define E_END {NULL, 0}
+static const struct { const char *scene; expect e[24]; } physical[] = {
+    /* Young's (Fig. 9): slits 0.035 mm, separation 0.2 mm, 1 m, screen 200 x 200 mm, 550 nm */
+    {"young", {{"x.kind", ALF_TX_SLITS}, {"x.count", 2}, {"x.width", 0.035e-3}, {"x.separation", 0.2e-3},
+               {"y.kind", ALF_TX_SLITS}, {"y.count", 1}, {"y.width", 0.035e-3}, {"screen.Z", 1.0},
+               {"screen.x", 0.2}, {"screen.y", 0.2}, {"source.kind", ALF_SOURCE_PLANE}, {"lambda", 550e-9},
+               {"wavelengths", 1}, E_END}},
+    /* Square aperture 0.5 x 0.5 mm, 700 nm (Fig. 10), near zone at 10 mm */
+    {"aperture", {{"x.kind", ALF_TX_SLITS}, {"x.count", 1}, {"x.width", 0.5e-3}, {"y.kind", ALF_TX_SLITS},
+                  {"y.count", 1}, {"y.width", 0.5e-3}, {"screen.Z", 0.01}, {"source.kind", ALF_SOURCE_PLANE},
+                  {"lambda", 700e-9}, {"wavelengths", 1}, E_END}},
+    /* Box (Fig. 12): room 40 mm, box 20 mm, a source 50 m away through a 1 x 1 mm aperture in the ceiling */
+    {"box", {{"mesh0.size", 40e-3}, {"mesh1.size", 20e-3}, {"x.kind", ALF_TX_SLITS}, {"x.width", 1e-3},
+             {"y.width", 1e-3}, {"source.kind", ALF_SOURCE_POINT}, {"source.distance", 50.0},
+             {"room.top - aperture", 0.01e-3}, {"shadows", 1}, {"lambda", 550e-9}, E_END}},
+    /* Wavy mesh (Fig. 13): 200 x 200 mm surface, the aperture 1000 mm away */
+    {"wavy", {{"wavy.size_u", 0.2}, {"wavy.size_v", 0.2}, {"wavy.distance", 1.0},
+              {"source.kind", ALF_SOURCE_PLANE}, E_END}},
+    /* Camera PSF (Fig. 14): f = 18 mm at F/5.6, white light, the planner's count */
+    {"lens", {{"x.kind", ALF_TX_LENS}, {"y.kind", ALF_TX_LENS}, {"x.width", 18e-3 / 5.6}, {"y.width", 18e-3 / 5.6},
+              {"x.focal", 18e-3}, {"y.focal", 18e-3}, {"focal", 18e-3}, {"screen.Z", 18e-3},
+              {"shading", ENG_SHADE_LENS_EDGE}, {"white.auto", 1}, {"band.lo", 380e-9}, E_END}},
+    /* Fabric (Fig. 1): binary gratings, pitch 0.1 mm, duty 0.5, a 2 mm tile, white light */
+    {"fabric", {{"x.kind", ALF_TX_BIN_GRATING}, {"y.kind", ALF_TX_BIN_GRATING}, {"x.pitch", 0.1e-3},
+                {"y.pitch", 0.1e-3}, {"x.duty", 0.5}, {"y.duty", 0.5}, {"x.width", 2e-3}, {"y.width", 2e-3},
+                {"shading", ENG_SHADE_FABRIC}, {"white.auto", 1}, {"band.lo", 380e-9}, E_END}},
+};
+
+/* Names of the fields of s that differ from the written-down values. */
+static int physical_diff(const eng_scene *s, const expect *e, char *names, size_t n)
+{
+    int bad = 0;
+    names[0] = 0;
+    for (int k = 0; e[k].field; k++) {
+        double v = field_of(s, e[k].field), w = e[k].value;
+        if (!(fabs(v - w) <= 1e-12 * fabs(w))) {
+            size_t l = strlen(names);
+            snprintf(names + l, n - l, "%s%s = %.6g (want %.6g)", bad++ ? ", " : "", e[k].field, v, w);
+        }
+    }
+    return bad;
+}
+
 static void test_shipped(void)
 {
     for (int i = 0; eng_scene_names[i]; i++) {
         eng_scene ref, s;
         eng_error err;
-        char path[512], what[96];
+        char path[512], what[96], names[1024];
         if (eng_scene_builtin(eng_scene_names[i], NULL, &ref, &err)) die("builtin", err.msg);
         snprintf(path, sizeof path, "%s/assets/scenes/%s.json", root, eng_scene_names[i]);
         char *text = read_all(path);
@@ -650,11 +739,27 @@ static void test_shipped(void)
         free(text);
         eng_result r = eng_scene_load(path, &s, &err);
         snprintf(what, sizeof what, "assets/scenes/%s.json loads", eng_scene_names[i]);
-        check_true(what, r == ENG_OK, err.msg);
+        check_true(what, r == ENG_OK, r ? err.msg : path);
+        const expect *e = NULL;
+        for (size_t k = 0; k < sizeof physical / sizeof physical[0]; k++)
+            if (!strcmp(physical[k].scene, eng_scene_names[i])) e = physical[k].e;
+        if (!e) {
+            snprintf(what, sizeof what, "%s: physical parameters written down", eng_scene_names[i]);
+            check_true(what, 0, "no entry in physical[]");
+            continue;
+        }
+        int nf = 0;
+        while (e[nf].field) nf++;
+        int bad = physical_diff(&ref, e, names, sizeof names);
+        snprintf(what, sizeof what, "builtin %s: %d physical parameters (physics.md)", eng_scene_names[i], nf);
+        check_true(what, bad == 0, bad ? names : "every one");
         if (r) continue;
+        bad = physical_diff(&s, e, names, sizeof names);
+        snprintf(what, sizeof what, "%s.json: %d physical parameters (physics.md)", eng_scene_names[i], nf);
+        check_true(what, bad == 0, bad ? names : "every one");
         diff d = { .rel = 1e-12 };
         scene_diff(&s, &ref, &d);
-        snprintf(what, sizeof what, "%s.json == builtin %s (1e-12 rel)", eng_scene_names[i], eng_scene_names[i]);
+        snprintf(what, sizeof what, "%s.json == builtin, every field (consistency)", eng_scene_names[i]);
         check_true(what, d.n == 0, d.n ? d.names : "every field");
     }
 }
