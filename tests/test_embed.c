@@ -105,6 +105,27 @@ static int exists(const char *path)
     return f != NULL;
 }
 
+/* The worst errors, relative to the peak at the probe's distance, of the
+ * 'probe i j x y z I I_cos r g b' lines of an embed run (550 nm). */
+typedef struct probe_err { int n; double i, c, rgb; } probe_err;
+
+static void probes_of(const char *text, probe_err *pe)
+{
+    for (const char *line = text ? strstr(text, "\nprobe ") : NULL; line; line = strstr(line + 1, "\nprobe ")) {
+        int i, j;
+        double x, y, z, I, Ic, rgb[3];
+        if (sscanf(line, "\nprobe %d %d %lf %lf %lf %lf %lf %lf %lf %lf", &i, &j, &x, &y, &z, &I, &Ic, &rgb[0],
+                   &rgb[1], &rgb[2]) != 10)
+            break;
+        pe->n++;
+        double peak = ref_young(550 * NM, 0, 0, z);
+        double ref = ref_young(550 * NM, x, y, z), cosine = z / sqrt(x * x + y * y + z * z);
+        pe->i = fmax(pe->i, fabs(I - ref) / peak);
+        pe->c = fmax(pe->c, fabs(Ic - ref * cosine) / peak);
+        for (int c = 0; c < 3; c++) pe->rgb = fmax(pe->rgb, fabs(rgb[c] - ref * cosine) / peak);
+    }
+}
+
 /* ------------------------------------------- installed copy and the demo */
 
 static void installed(void)
@@ -175,25 +196,55 @@ static void installed(void)
         if (*t && strstr(*t, "\nwrote ")) strstr(*t, "\nwrote ")[1] = 0;
     check_true("embed stdout, serial vs 4 threads: identical", ta && tb && !strcmp(ta, tb), "strcmp");
 
-    /* Its probes against Young's Fresnel integrals, at the probe's position. */
-    int probes = 0;
-    double peak = ref_young(550 * NM, 0, 0, 1.0), err_i = 0, err_c = 0, err_rgb = 0;
-    for (char *line = ta ? strstr(ta, "\nprobe ") : NULL; line; line = strstr(line + 1, "\nprobe ")) {
-        int i, j;
-        double x, y, z, I, Ic, rgb[3];
-        if (sscanf(line, "\nprobe %d %d %lf %lf %lf %lf %lf %lf %lf %lf", &i, &j, &x, &y, &z, &I, &Ic, &rgb[0],
-                   &rgb[1], &rgb[2]) != 10)
-            break;
-        probes++;
-        double ref = ref_young(550 * NM, x, y, z), cosine = z / sqrt(x * x + y * y + z * z);
-        err_i = fmax(err_i, fabs(I - ref) / peak);
-        err_c = fmax(err_c, fabs(Ic - ref * cosine) / peak);
-        for (int c = 0; c < 3; c++) err_rgb = fmax(err_rgb, fabs(rgb[c] - ref * cosine) / peak);
-    }
-    check_near("embed printed 3 probes", probes, 3, 0);
-    check_le("embed I vs Fresnel two slits x slit, rel. to peak", err_i, 1e-3);
-    check_le("embed I cos(normal) vs Fresnel x cos, rel. to peak", err_c, 1e-3);
-    check_le("embed rgb (1 wavelength, grey) vs Fresnel x cos", err_rgb, 1e-3);
+    /* Its probes against Young's Fresnel integrals, at the probe's position:
+     * the default run's 3, then runs over screens, sizes, distances and
+     * methods, whose probes (the centre and an eighth of the screen off it
+     * along x and y) land on other fringes. The bound is the planner's
+     * tolerance, 1e-4 of peak, which the README states (it claimed 5e-5,
+     * true of the default run's 3 probes only: 8.8e-5 is measured). */
+    probe_err pe = {0};
+    probes_of(ta, &pe);
+    check_near("embed printed 3 probes", pe.n, 3, 0);
+    printf("     default run's 3 probes: %.3e of peak\n", pe.i);
+    static const double screens[] = {2, 5, 11, 23, 40, 77}, dists[] = {1000, 600};
+    static const int sizes[] = {16, 30, 64};
+    static const char *const methods[] = {"table", "separable"};
+    int runs = 0, failed = 0;
+    double worst = 0;
+    char worst_cmd[256] = "";
+    for (size_t a = 0; a < sizeof screens / sizeof *screens; a++)
+        for (size_t b = 0; b < sizeof sizes / sizeof *sizes; b++)
+            for (size_t c = 0; c < sizeof dists / sizeof *dists; c++)
+                for (size_t m = 0; m < 2; m++) {
+                    /* the table is costly to build: at the smallest size only */
+                    if (m == 0 && b > 0) continue;
+                    char cmd[256];
+                    snprintf(cmd, sizeof cmd, PREFIX "/embed-serial --size %d --screen-mm %g --distance-mm %g --method %s "
+                             "> " PREFIX "/embed-sweep.txt 2> /dev/null", sizes[b], screens[a], dists[c], methods[m]);
+                    runs++;
+                    if (run(cmd) != 0) {
+                        failed++;
+                        continue;
+                    }
+                    char *t = slurp(PREFIX "/embed-sweep.txt", NULL);
+                    probes_of(t, &pe);
+                    free(t);
+                    if (pe.i > worst) {
+                        worst = pe.i;
+                        snprintf(worst_cmd, sizeof worst_cmd, "--size %d --screen-mm %g --distance-mm %g --method %s",
+                                 sizes[b], screens[a], dists[c], methods[m]);
+                    }
+                }
+    printf("     worst probe error %.3e of peak first reached with %s\n", worst, worst_cmd);
+    char what[160];
+    snprintf(what, sizeof what, "%d runs, %d failed, %d probes (3 a run)", runs, failed, pe.n);
+    check_true("embed sweep: every run prints its probes", failed == 0 && pe.n == 3 + 3 * runs, what);
+    snprintf(what, sizeof what, "embed I vs Fresnel two slits x slit, %d probes, /peak", pe.n);
+    check_le(what, pe.i, 1e-4);
+    snprintf(what, sizeof what, "embed I cos(normal) vs Fresnel x cos, %d probes, /peak", pe.n);
+    check_le(what, pe.c, 1e-4);
+    snprintf(what, sizeof what, "embed rgb (1 wavelength, grey) vs Fresnel x cos, %d probes", pe.n);
+    check_le(what, pe.rgb, 1e-4);
     free(ta), free(tb);
 }
 
