@@ -142,6 +142,7 @@ static eng_gbuffer *gbuffer_of(const eng_scene *s)
             exit(1);
         }
         mesh->id = i;
+        memcpy(mesh->albedo, m->albedo, sizeof mesh->albedo);
         if (eng_raster_draw(r, mesh, &e)) {
             printf("draw: %s\n", e.msg);
             exit(1);
@@ -431,6 +432,12 @@ static void box(const char *label, const eng_scene_overrides *o, int res)
     eng_frame_destroy(f);
 }
 
+static int anywhere(const eng_scene *s, const double *p)
+{
+    (void)s, (void)p;
+    return 1;
+}
+
 static void wavy(double t, int res)
 {
     eng_scene_overrides o;
@@ -442,12 +449,97 @@ static void wavy(double t, int res)
     const alf_tx_desc *x = &s.occluder.x;
     alf_slit sx[2] = {{x->center - 0.5 * x->separation, x->width}, {x->center + 0.5 * x->separation, x->width}};
     alf_slit sy = {s.occluder.y.center, s.occluder.y.width};
-    surface_result r = surface(&s, f, sx, 2, &sy, 1, NULL);
+    /* no shadows here, and the beam (10 lambda/a past the slits) is wider
+     * than the surface: every visible point receives the light */
+    surface_result r = surface(&s, f, sx, 2, &sy, 1, anywhere);
     char lab[128];
     snprintf(lab, sizeof lab, "wavy t = %.3g s %dx%d: lit pixels", t, res, res);
     check_report(r.lit >= 300 && r.lit == f->lit, lab, "%ld >= 300 (frame says %ld)", r.lit, f->lit);
     snprintf(lab, sizeof lab, "wavy t = %.3g s: each pixel vs Fresnel at its world point, /peak", t);
     check_le(lab, r.worst / r.peak, 1e-4);
+    snprintf(lab, sizeof lab, "wavy t = %.3g s: light the frame drops, /peak", t);
+    check_report(r.dropped_max <= 1e-4 * r.peak, lab, "%.3e <= 1.000e-04 (%ld visible pixels dark)",
+                 r.dropped_max / r.peak, r.dropped);
+    eng_frame_destroy(f);
+}
+
+/* Whether a pixel's footprint, half the distance to its same-surface
+ * neighbours along X and Y in the occluder frame, holds more than a quarter
+ * of the finest fringe lambda Z / span: the README's rule for footprint
+ * filtering ("4 points per finest fringe"). */
+static int needs_filter(const eng_gbuffer *gb, const frame3 *fr, long k, double lam, const double span[2])
+{
+    int i = (int)(k % gb->w), j = (int)(k / gb->w);
+    const int di[4] = {1, -1, 0, 0}, dj[4] = {0, 0, 1, -1};
+    double p[3], half[2] = {0, 0};
+    to_frame(fr, gb->pos + 3 * k, p);
+    for (int q = 0; q < 4; q++) {
+        int ii = i + di[q], jj = j + dj[q];
+        if (ii < 0 || jj < 0 || ii >= gb->w || jj >= gb->h) continue;
+        long kk = (long)jj * gb->w + ii;
+        if (gb->id[kk] != gb->id[k]) continue;
+        double nb[3];
+        to_frame(fr, gb->pos + 3 * kk, nb);
+        for (int c = 0; c < 2; c++) half[c] = fmax(half[c], 0.5 * fabs(nb[c] - p[c]));
+    }
+    for (int c = 0; c < 2; c++)
+        if (2 * half[c] * 4 > lam * p[2] / span[c]) return 1;
+    return 0;
+}
+
+/* The wavy mesh's picture: a diffuse surface reflects albedo/pi times its
+ * irradiance, the diffracted light's I max(0, n . d) with d the unit
+ * direction from the surface point to the occluder (physics.md section 4),
+ * plus the room's ambient light. At 512x512 only the grazing far edge's
+ * pixels need footprint filtering; the others show the point-sampled
+ * irradiance. */
+static void wavy_picture(void)
+{
+    int res = 512;
+    eng_scene s = scene("wavy", NULL, res, res);
+    eng_frame *f = frame_for(&s);
+    render(&s, f);
+    eng_gbuffer *gb = gbuffer_of(&s);
+    frame3 fr = occluder_frame(&s.occluder);
+    const alf_tx_desc *x = &s.occluder.x;
+    alf_slit sx[2] = {{x->center - 0.5 * x->separation, x->width}, {x->center + 0.5 * x->separation, x->width}};
+    alf_slit sy = {s.occluder.y.center, s.occluder.y.width};
+    double lam = s.spectrum.lambda[0], peak = 0, worst = 0;
+    double span[2] = {x->separation + x->width, s.occluder.y.width};
+    long n = (long)res * res, covered = 0, tilted = 0, filtered = 0;
+    float *want = calloc((size_t)n * 3, sizeof *want);
+    unsigned char *skip = calloc((size_t)n, 1);
+#pragma omp parallel for schedule(dynamic, 256) reduction(+ : covered, tilted, filtered)
+    for (long k = 0; k < n; k++) {
+        if (gb->id[k] < 0) continue;
+        covered++;
+        if (needs_filter(gb, &fr, k, lam, span)) {
+            skip[k] = 1, filtered++;
+            continue;
+        }
+        const double *p = gb->pos + 3 * k;
+        double q[3], d[3] = {s.occluder.origin[0] - p[0], s.occluder.origin[1] - p[1], s.occluder.origin[2] - p[2]};
+        double nrm[3] = {gb->normal[3 * k], gb->normal[3 * k + 1], gb->normal[3 * k + 2]};
+        to_frame(&fr, p, q);
+        double I = alf_ref_slits_1d(sx, 2, lam, q[2], 0, 0, 0, q[0]) * alf_ref_slits_1d(&sy, 1, lam, q[2], 0, 0, 0, q[1]);
+        double c = dot3(d, nrm) / sqrt(dot3(d, d));
+        if (c < 0.995) tilted++;
+        for (int ch = 0; ch < 3; ch++)
+            want[3 * k + ch] = (float)(gb->albedo[3 * k + ch] / PI *
+                                       (s.ambient[ch] + s.source_scale * (c > 0 ? c : 0) * I));
+    }
+    for (long k = 0; k < 3 * n; k++) peak = fmax(peak, want[k]);
+    for (long k = 0; k < 3 * n; k++)
+        if (!skip[k / 3]) worst = fmax(worst, fabs(f->rgb[k] - want[k]));
+    char what[160];
+    snprintf(what, sizeof what, "frame %ld, the README's rule %ld, of %ld covered; %ld with n . d < 0.995", f->filtered,
+             filtered, covered, tilted);
+    check_true("wavy 512x512: filtered pixels as the README's rule says, few; the surface tilts",
+               f->filtered == filtered && filtered < covered / 100 && tilted > covered / 4, what);
+    snprintf(what, sizeof what, "wavy 512x512 picture vs albedo/pi (ambient + I n.d), %ld pixels, /peak", covered - filtered);
+    check_le(what, worst / peak, 1e-4);
+    free(want), free(skip);
+    eng_gbuffer_destroy(gb);
     eng_frame_destroy(f);
 }
 
@@ -476,5 +568,6 @@ int main(void)
     box("light 5,200", &o, 1024);
     wavy(0, 128);
     wavy(0.7, 128);
+    wavy_picture();
     return check_summary("test_physics");
 }
