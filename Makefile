@@ -22,7 +22,7 @@ TESTS    = $(TEST_SRC:tests/%.c=$(B)/tests/%)
 PROGS    = $(B)/alf-probe $(B)/alf-render $(B)/alf-view $(B)/alf-bench
 PROGS   := $(filter $(patsubst demos/%.c,$(B)/%,$(wildcard demos/alf-*.c)),$(PROGS))
 
-.PHONY: all deps run demo test validate sanitize golden-update clean bench chart install
+.PHONY: all deps run demo test validate sanitize golden-update clean bench chart install faults
 # Keep objects: they are not intermediates to delete after linking.
 .SECONDARY:
 all: $(B)/.deps $(B)/libalf.a $(B)/libeng.a $(PROGS) $(TESTS)
@@ -88,6 +88,13 @@ validate: all
 
 test: all
 	@sh tests/run.sh $(TESTS)
+
+# Planted faults (tests/faults/plants.txt): each, in its own copy of the tree
+# with the golden frames re-blessed, must make a passing check fail. Every
+# plant with every test takes long: PLANT=name runs one, and
+# FAULTS_ARGS=--catchers runs only each plant's expected test programs.
+faults:
+	@sh tests/faults/run.sh $(FAULTS_ARGS) $(PLANT)
 
 # Speed against accuracy (issue 5): CSVs into build/bench, about 10 minutes.
 bench: $(B)/alf-bench
