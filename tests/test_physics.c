@@ -543,6 +543,34 @@ static void wavy_picture(void)
     eng_frame_destroy(f);
 }
 
+/* The README's numbers about these frames ("A model no larger than the
+ * scene needs"), at the digits it prints. */
+static void readme_numbers(void)
+{
+    eng_scene s = scene("box", NULL, 512, 512);
+    eng_frame *f = frame_for(&s);
+    render(&s, f);
+    char what[200];
+    check_near("README: the box room's lit spot is 108 pixels at 512x512", (double)f->lit, 108, 0);
+    check_near("README: the box spot's fringes of 0.07 pixel", f->fringe_pixels, 0.07, 0.005);
+    snprintf(what, sizeof what, "up to %d x %d points", f->filter_points[0], f->filter_points[1]);
+    check_true("README: the box spot's filter capped at 4 x 4", f->filter_points[0] == 4 && f->filter_points[1] == 4,
+               what);
+    check_true("README: the box room's table would need 9296 x 815 nodes", strstr(f->plan.reason, "9296 x 815") != NULL,
+               "the plan's reason");
+    eng_frame_destroy(f);
+    s = scene("wavy", NULL, 512, 512);
+    f = frame_for(&s);
+    render(&s, f);
+    snprintf(what, sizeof what, "far field x %d y %d, N_F %.3g and %.3g", f->plan.x.far_field, f->plan.y.far_field,
+             f->plan.x.fresnel_number, f->plan.y.fresnel_number);
+    check_true("README: the wavy mesh takes the far field on both axes, N_F 5.6e-3 and 4.7e-5",
+               f->plan.x.far_field && f->plan.y.far_field && fabs(f->plan.x.fresnel_number - 5.6e-3) < 0.05e-3 &&
+                   fabs(f->plan.y.fresnel_number - 4.7e-5) < 0.05e-5,
+               what);
+    eng_frame_destroy(f);
+}
+
 int main(void)
 {
     omp_set_num_threads(2);
@@ -569,5 +597,6 @@ int main(void)
     wavy(0, 128);
     wavy(0.7, 128);
     wavy_picture();
+    readme_numbers();
     return check_summary("test_physics");
 }
