@@ -8,6 +8,9 @@
 #include <string.h>
 
 #define LEVELS 4
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
 
 static void step(eng_accum *a, const eng_scene *s, long budget, int temporal, eng_frame *f)
 {
@@ -59,25 +62,35 @@ static double max_diff(const eng_frame *a, const eng_frame *b, double *peak)
     return d;
 }
 
-/* Midpoint rule on a grid of `per` cells per support interval, written out
- * here: the flatland gather of physics.md Eq. 5 for a plane wave at normal
- * incidence. */
+/* physics.md Table 1, written out here: the rect's transformer
+ * T_rect(x, theta) = 2 (A - 2|x|) sinc(2 (A - 2|x|) theta / lambda) for
+ * |x| < A/2, and for slits at centres c_k the sum of T_rect(x - c_k) and,
+ * at each pair's midpoint, 2 T_rect(x - (c_j + c_k)/2) cos(2 pi (c_k - c_j) theta / lambda). */
+static double t_rect(double x, double theta, double A, double lambda)
+{
+    double L = A - 2 * fabs(x);
+    if (L <= 0) return 0;
+    double u = 2 * L * theta / lambda;
+    return 2 * L * (u == 0 ? 1 : sin(M_PI * u) / (M_PI * u));
+}
+
+/* Midpoint rule on a grid of `per` cells per support interval (each slit
+ * and each pair's midpoint, width A), written out here: the flatland gather
+ * of physics.md Eq. 5 for a plane wave at normal incidence. */
 static double midpoint_axis(const alf_tx_desc *t, double lambda, int per, double X, double Z)
 {
-    alf_transformer *tr;
-    alf_error e;
-    if (alf_transformer_create(t, lambda, &tr, &e)) exit(1);
-    const alf_interval *iv;
-    int niv = alf_transformer_support(tr, &iv);
+    int n = t->count > 1 ? t->count : 1;
+    double A = t->width, c[8];
+    for (int k = 0; k < n; k++) c[k] = t->center + (k - 0.5 * (n - 1)) * t->separation;
     double s = 0;
-    for (int i = 0; i < niv; i++) {
-        double h = (iv[i].hi - iv[i].lo) / per;
-        for (int q = 0; q < per; q++) {
-            double x = iv[i].lo + (q + 0.5) * h;
-            s += alf_transformer_eval(tr, x, (X - x) / Z) * h;
+    for (int j = 0; j < n; j++)
+        for (int k = j; k < n; k++) {
+            double m = 0.5 * (c[j] + c[k]), h = A / per, w = j == k ? 1 : 2;
+            for (int q = 0; q < per; q++) {
+                double x = m - 0.5 * A + (q + 0.5) * h, th = (X - x) / Z;
+                s += w * t_rect(x - m, th, A, lambda) * (j == k ? 1 : cos(2 * M_PI * (c[k] - c[j]) * th / lambda)) * h;
+            }
         }
-    }
-    alf_transformer_destroy(tr);
     return s / (lambda * Z);
 }
 
@@ -111,12 +124,13 @@ static void test_progressive(void)
             worst_grid = fmax(worst_grid, fabs(got - want) / peak);
         }
     }
-    if (worst_grid > 1e-6) grid_ok = 0;
+    /* the frame stores floats: 2^-24 = 6e-8 of the peak at most */
+    if (worst_grid > 1e-7) grid_ok = 0;
     printf("     young: error vs full render after levels 1..%d:", LEVELS);
     for (int k = 0; k < LEVELS; k++) printf(" %.2e", errs[k]);
     printf(" (samples per interval %d, %d, %d, %d)\n", perx / 27, perx / 9, perx / 3, perx);
     char what[128];
-    snprintf(what, sizeof what, "worst |partial - midpoint on sub-grid| / peak %.2e <= 1e-6", worst_grid);
+    snprintf(what, sizeof what, "worst |partial - midpoint on sub-grid| / peak %.2e <= 1e-7", worst_grid);
     check_true("progressive: each level is the gather on its sub-grid", grid_ok, what);
     check_true("progressive: error falls level by level", errs[0] > errs[1] && errs[1] > errs[2] && errs[2] > errs[3],
                "monotone");
