@@ -24,7 +24,7 @@ BENCH_OBJ = $(BENCH_SRC:%.c=$(B)/obj/%.o)
 TESTS    = $(TEST_SRC:tests/%.c=$(B)/tests/%)
 PROGS    = $(B)/alf-probe $(B)/alf-render $(B)/alf-view $(B)/alf-bench
 
-.PHONY: all deps run demo test validate sanitize golden-update clean bench chart install gen-scenes
+.PHONY: all deps run demo test validate sanitize golden-update clean bench chart install gen-scenes faults
 # Keep objects: they are not intermediates to delete after linking.
 .SECONDARY:
 all: $(B)/.deps $(B)/libalf.a $(B)/libeng.a $(PROGS) $(TESTS)
@@ -99,6 +99,13 @@ validate: all
 
 test: all
 	@sh tests/run.sh $(TESTS)
+
+# Planted faults (tests/faults/plants.txt): each, in its own copy of the tree
+# with the golden frames re-blessed, must make a passing check fail. Every
+# plant with every test takes long: PLANT=name runs one, and
+# FAULTS_ARGS=--catchers runs only each plant's expected test programs.
+faults:
+	@sh tests/faults/run.sh $(FAULTS_ARGS) $(PLANT)
 
 # Speed against accuracy (issue 5): CSVs into build/bench; a full run takes several minutes (longer while
 # other work shares the cores). alf-bench --quick (tests/test_bench) is the short one.
