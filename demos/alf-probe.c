@@ -204,9 +204,13 @@ int main(int argc, char **argv)
     if (plan->undersampled)
         fprintf(stderr, "alf-probe: warning: --samples %d is below the sampling criterion (%d, %d per axis): expect aliasing\n",
                 o.samples, plan->x.nyquist, plan->y.nyquist);
-    if (plan->beyond_paraxial)
-        fprintf(stderr, "alf-probe: warning: receivers reach %.2f deg, beyond the paraxial limit %.2f deg\n",
-                plan->max_angle * 180 / 3.14159265358979, plan->paraxial_limit * 180 / 3.14159265358979);
+    if (plan->beyond_paraxial) {
+        /* the flag's own numbers: the model's bound at these receivers against
+         * the tolerance it is held to (the planner's, at least 1e-3) */
+        double held = o.tol > 1e-3 ? o.tol : 1e-3;
+        fprintf(stderr, "alf-probe: warning: receivers reach %.2f deg; the paraxial model's error bound there is %.2g "
+                "of peak, over the tolerance %.2g\n", plan->max_angle * 180 / 3.14159265358979, plan->paraxial_error, held);
+    }
 
     double *irr = malloc(sizeof *irr * n);
     if (!irr) {

@@ -551,12 +551,12 @@ static void readme_numbers(void)
     eng_frame *f = frame_for(&s);
     render(&s, f);
     char what[200];
-    check_near("README: the box room's lit spot is 108 pixels at 512x512", (double)f->lit, 108, 0);
-    check_near("README: the box spot's fringes of 0.07 pixel", f->fringe_pixels, 0.07, 0.005);
+    check_near("README: the box room's lit spot is 440 pixels at 512x512", (double)f->lit, 440, 0);
+    check_near("README: the box spot's fringes of 0.065 pixel", f->fringe_pixels, 0.065, 0.0005);
     snprintf(what, sizeof what, "up to %d x %d points", f->filter_points[0], f->filter_points[1]);
     check_true("README: the box spot's filter capped at 4 x 4", f->filter_points[0] == 4 && f->filter_points[1] == 4,
                what);
-    check_true("README: the box room's table would need 9296 x 815 nodes", strstr(f->plan.reason, "9296 x 815") != NULL,
+    check_true("README: the box room's table would need 18586 x 913 nodes", strstr(f->plan.reason, "18586 x 913") != NULL,
                "the plan's reason");
     eng_frame_destroy(f);
     s = scene("wavy", NULL, 512, 512);

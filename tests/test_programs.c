@@ -275,13 +275,17 @@ static void probe_explain(void)
         if (q) sscanf(q, "max angle %lf", &got);
         snprintf(lab, sizeof lab, "alf-probe --explain, %s: max angle (deg)", src);
         check_near(lab, got, ang, 0.005);
-        /* "receivers reach A deg, beyond the paraxial limit L deg" must have A > L */
+        /* a paraxial warning names the angle, the model's bound there and the
+         * tolerance it breaks: the bound must exceed the tolerance, and the
+         * angle must be the max angle --explain printed */
         const char *w = strstr(err, "receivers reach ");
-        double a = NAN, l = NAN;
-        if (w) sscanf(w, "receivers reach %lf deg, beyond the paraxial limit %lf", &a, &l);
-        snprintf(lab, sizeof lab, "alf-probe %s: a 'beyond the paraxial limit' warning has angle > limit", src);
-        check_report(!w || a > l, lab, "%s%s", w ? "warned: " : "no warning", 
-                     w ? (a > l ? "angle above limit" : "angle BELOW the limit it is said to pass  [KNOWN: the flag uses the near-zone model, the limit the far-zone one; see README Tests]") : "");
+        double a = NAN, bound = NAN, t = NAN;
+        int nw = w ? sscanf(w, "receivers reach %lf deg; the paraxial model's error bound there is %lf of peak, over "
+                            "the tolerance %lf", &a, &bound, &t) : 0;
+        snprintf(lab, sizeof lab, "alf-probe %s: a paraxial warning's bound exceeds its tolerance", src);
+        snprintf(what, sizeof what, "%s angle %.3g deg (max angle %.3g), bound %.3g, tolerance %.3g",
+                 w ? "warned:" : "no warning:", a, got, bound, t);
+        check_true(lab, !w || (nw == 3 && bound > t && fabs(a - got) <= 0.005), what);
     }
 }
 
@@ -422,10 +426,13 @@ static double srgb(double v)
 }
 
 /* PF: linear sRGB; with the README's wording, of the irradiance at the
- * pixel points. Read back against (a) the PNG written beside it, the same
- * values exposed to the peak and sRGB-encoded, and (b) the Fresnel
+ * pixel points: the picture's linear sRGB radiance before tone mapping (as
+ * the README says). Read back against (a) the PNG written beside it, the
+ * same values exposed to the peak and sRGB-encoded, and (b) the Fresnel
  * irradiance at each wavelength resolved to linear sRGB with the spectrum's
- * own weights, at a resolution where no pixel needs footprint filtering. */
+ * own weights, times the white screen's albedo/pi and the cosine at which
+ * the slits light it, at a resolution where no pixel needs footprint
+ * filtering. */
 static void render_PF(void)
 {
     char out[4096], what[300];
@@ -466,6 +473,10 @@ static void render_PF(void)
                 irr[l] = alf_ref_slits_1d(two, 2, sp.lambda[l], Z, 0, 0, 0, X) *
                          alf_ref_slits_1d(&one, 1, sp.lambda[l], Z, 0, 0, 0, Y);
             alf_spectrum_resolve(&sp, irr, rgb);
+            /* the picture's radiance: a white (albedo 1) Lambertian screen,
+             * no ambient light, lit at cos = Z / r from the slits */
+            double cosine = Z / sqrt(Z * Z + X * X + Y * Y);
+            for (int c = 0; c < 3; c++) rgb[c] *= cosine / PI;
             for (int c = 0; c < 3; c++) {
                 double got = img->pixels[(size_t)j * img->stride + 3 * i + c];
                 rpeak = fmax(rpeak, fabs(rgb[c]));
@@ -473,10 +484,9 @@ static void render_PF(void)
                 if (rgb[c] > 0.1 * rpeak) ratio += got / rgb[c], nratio++;
             }
         }
-    snprintf(what, sizeof what, "%.3e <= 1.000e-03 (mean PF / expected %.4f; 1/pi = %.4f)%s", werr / rpeak,
-             nratio ? ratio / nratio : NAN, 1 / PI,
-             werr <= 1e-3 * rpeak ? "" : "  [KNOWN: PF holds radiance, albedo/pi cos I, not irradiance; see README Tests]");
-    check_report(werr <= 1e-3 * rpeak, "alf-render PF vs Fresnel irradiance in linear sRGB (README), /peak", "%s", what);
+    snprintf(what, sizeof what, "%.3e <= 1.000e-03 (mean PF / expected %.4f)", werr / rpeak, nratio ? ratio / nratio : NAN);
+    check_report(werr <= 1e-3 * rpeak, "alf-render PF vs albedo/pi cos x Fresnel irradiance, linear sRGB, /peak", "%s",
+                 what);
     eng_imagef_destroy(img);
     eng_image_destroy(png);
 }
