@@ -1,0 +1,326 @@
+/* farfield.c - the gather's far-field (Fraunhofer) shortcut: its error
+ * bound, the decision per axis and the table of P(theta). */
+#include "gather_impl.h"
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ------------------------------------------------------------- far field
+ *
+ * Per axis, plane wave at theta0, pattern centred at c, y = x - c: the
+ * paraxial field is U(X) = A Int t(x) exp(-i kappa y) exp(i q(y)) dx with
+ * |A|^2 = 1/(lambda Z), kappa = 2 pi ((X - c)/Z - theta0)/lambda and
+ * q = pi y^2/(lambda Z) (the tilt is linear in x, so q does not depend on
+ * it). Dropping q leaves I_F = P(theta)/(lambda Z) with
+ * P(theta) = |Int t exp(-i 2 pi theta x/lambda) dx|^2 = Int T(x, theta) dx
+ * (integrate Eq. 3 over x), one function of theta = (X - c)/Z - theta0.
+ *
+ * The error. |U|^2 does not change when U is multiplied by exp(-i q0), so
+ * take q~ = q - q0 with q0 = <q>, the mean under |t|, instead of q. Write
+ * U/A = u_F + i V + R with u_F = Int t e^{-i kappa y}, V = Int t q~ e^{-i kappa y},
+ * |R| <= Int |t| q~^2 / 2 (from |e^{iq} - 1 - iq| <= q^2/2). With
+ * M0 = Int |t|, var = <q~^2> and dev = <|q~|> (means under |t|):
+ *  - t real and even about c (slits of equal widths placed symmetrically,
+ *    gratings, a rect): u_F and V are real, so the first-order term
+ *    2 Re(u_F* i V) vanishes and
+ *    |I - I_F| lambda Z <= 2 |u_F||R| + (|V| + |R|)^2 <= M0^2 [var + (dev + var/2)^2];
+ *  - any other t: |U/A - u_F| <= M0 dev, so
+ *    |I - I_F| lambda Z <= M0^2 (2 dev + dev^2).
+ * Relative to the peak Pk of P over the receivers' angles, both carry the
+ * factor M0^2 / Pk (1 for t >= 0 when theta = 0 is among them). With
+ * phi = pi (D/2)^2/(lambda Zmin), q = phi (y/(D/2))^2: a single rect has
+ * var = 4 phi^2/45 and dev = 4 phi/(9 sqrt 3) = 0.2566 phi, so the bound is
+ * 0.155 phi^2 + O(phi^3) (without the constant phase, (1/9 + 1/5) phi^2);
+ * two narrow slits far apart have q nearly constant over t, var and dev
+ * near 0, as they must: their far-field error is a common phase. Asymmetric
+ * or complex t: 2 dev ~ 0.51 phi for a rect, first order.
+ *
+ * Behind a lens, t = rect(y/a) exp(-i pi y^2/(lambda f)), the lens's chirp
+ * and q partly cancel: U/A = Int rect(y/a) e^{-i kappa y} e^{i q_L} dy with
+ * q_L = pi y^2 (1/Z - 1/f)/lambda, the same kappa. Dropping q_L (not q)
+ * leaves I_F = P_a(theta)/(lambda Z) at the same theta = (X - c)/Z - theta0,
+ * with P_a(theta) = |Int rect(y/a) e^{-i 2 pi theta y/lambda} dy|^2
+ * = a^2 sinc^2(a theta/lambda) the bare aperture's power spectrum. In
+ * Wigner terms T_lens(x, th) = T_rect(y, th + y/f), so the gather's
+ * argument (X - x)/Z - theta0 + y/f = theta - y (1/Z - 1/f): at Z = f the
+ * gather is Int T_rect(y, theta) dy = P_a(theta) exactly (the focus of a
+ * tilted wave at X = c + f theta0), and P_a(theta) = Int T_lens(x, theta - y/f) dx
+ * is the marginal of the unsheared rect. The residual integrand rect e^{i q_L}
+ * is the real even case above with 1/Z replaced by 1/Z - 1/f (whose sign is
+ * immaterial: only q~^2 and |q~| enter), so the second-order bound holds with
+ * phi = pi (a/2)^2 max |1/Z - 1/f| / lambda over the receivers' [Zmin, Zmax]
+ * (1/Z - 1/f is monotone: an end), 0 at the focal plane. The planner takes
+ * whichever form bounds lower, this one or the plain one (the lens's chirp
+ * kept in t, first order in pi (a/2)^2/(lambda Zmin), for Z >> f); P_a is
+ * tabulated in closed form, one value a node instead of a sum over samples.
+ *
+ * Slits and gratings have one too: P(theta) = Int T(x, theta) dx is the power
+ * spectrum |t^(theta/lambda)|^2, t^(f) = Int t(x) exp(-i 2 pi f x) dx, with
+ * no other factor (Eq. 3 integrated over x is the autocorrelation's Fourier
+ * transform), so n slits of width a at pitch s give a^2 sinc^2(a theta/lambda)
+ * (sin(n pi v)/sin(pi v))^2, v = s theta/lambda, and the sinusoidal grating
+ * its three shifted sincs squared (alf__transformer_marginal): O(1) a node,
+ * where the sum over samples is O(samples x slits), and exact, where the sum
+ * carries the midpoint rule's error (sized to tol/2 at the probe receivers;
+ * at the nodes, Z = infinity, measured up to 1.3 tol/2).
+ * tests/test_farfield.c measures both against the Fresnel integrals, the
+ * closed forms against the sums at every node. */
+
+/* Moments of |t| about c in units of phi: var and dev of y^2 - <y^2>,
+ * y = (x - c)/(D/2), and M0 = Int |t| dx. known = 0: t is not known here
+ * (a sampled or borrowed transformer). */
+typedef struct far_moments {
+    int known, real_even;
+    double m0, var, dev;
+} far_moments;
+
+/* Int_l^r |y^2 - mu| dy, mu >= 0: pieces split where the sign turns. */
+static double abs_dev_piece(double l, double r, double mu)
+{
+    double cut[4] = {l, -sqrt(mu), sqrt(mu), r}, s = 0.0;
+    for (int i = 0; i < 3; i++) {
+        double p = fmax(l, cut[i]), q = fmin(r, cut[i + 1]);
+        if (q > p) s += fabs((q * q * q - p * p * p) / 3.0 - mu * (q - p));
+    }
+    return s;
+}
+
+/* n rects of width w at centres c0 + j s, uniform |t| = 1 on them. */
+static void rects_moments(int n, double w, double c0, double s, double c, double half, far_moments *mo)
+{
+    double len = 0.0, m2 = 0.0, m4 = 0.0, dev = 0.0;
+    for (int j = 0; j < n; j++) {
+        double l = (c0 + j * s - 0.5 * w - c) / half, r = (c0 + j * s + 0.5 * w - c) / half;
+        len += r - l;
+        m2 += (r * r * r - l * l * l) / 3.0;
+        m4 += (pow(r, 5) - pow(l, 5)) / 5.0;
+    }
+    double s1 = m2 / len;
+    for (int j = 0; j < n; j++) {
+        double l = (c0 + j * s - 0.5 * w - c) / half, r = (c0 + j * s + 0.5 * w - c) / half;
+        dev += abs_dev_piece(l, r, s1);
+    }
+    mo->known = 1;
+    mo->m0 = n * w;
+    mo->var = fmax(0.0, m4 / len - s1 * s1);
+    mo->dev = dev / len;
+}
+
+/* The moments from the desc the axis's transformer was made from; the
+ * sinusoidal grating's weight 1/2 + (m/2) cos by the gather's own samples,
+ * which resolve its pitch. */
+static void far_moments_of(const axis *a, const alf_tx_desc *td, double c, double half, far_moments *mo)
+{
+    memset(mo, 0, sizeof *mo);
+    if (!a->own || !(half > 0.0)) return;
+    switch (td->kind) {
+    case ALF_TX_SLITS: {
+        int n = td->count > 1 ? td->count : 1;
+        double s = n > 1 ? td->separation : 0.0;
+        rects_moments(n, td->width, td->center - 0.5 * (n - 1) * s, s, c, half, mo);
+        mo->real_even = 1;
+        return;
+    }
+    case ALF_TX_BIN_GRATING: {
+        /* the transformer's slits: floor(W/p) of width duty p at pitch p */
+        int n = (int)floor(td->width / td->pitch + 1e-9);
+        rects_moments(n, td->duty * td->pitch, td->center - 0.5 * (n - 1) * td->pitch, td->pitch, c, half, mo);
+        mo->real_even = 1;
+        return;
+    }
+    case ALF_TX_LENS:
+        rects_moments(1, td->width, td->center, 0.0, c, half, mo);
+        return;
+    case ALF_TX_SIN_GRATING: {
+        double m0 = 0.0, m2 = 0.0, m4 = 0.0, dev = 0.0;
+        for (int pass = 0; pass < 2; pass++)
+            for (int i = 0; i < a->n; i++) {
+                double wt = (0.5 + 0.5 * td->modulation * cos(2.0 * M_PI * (a->x[i] - td->center) / td->pitch)) * a->w[i];
+                double y2 = (a->x[i] - c) * (a->x[i] - c) / (half * half);
+                if (pass == 0) {
+                    m0 += wt;
+                    m2 += wt * y2;
+                    m4 += wt * y2 * y2;
+                } else {
+                    dev += wt * fabs(y2 - m2 / m0);
+                }
+            }
+        if (!(m0 > 0.0)) return;
+        mo->known = 1;
+        mo->real_even = 1;
+        mo->m0 = m0;
+        mo->var = fmax(0.0, m4 / m0 - (m2 / m0) * (m2 / m0));
+        mo->dev = dev / m0;
+        return;
+    }
+    default: return;
+    }
+}
+
+/* The bound above at phase phi, times ratio = M0^2 / Pk. */
+static double far_bound(const far_moments *mo, double phi, double ratio)
+{
+    if (!mo->known || !(ratio < INFINITY)) return INFINITY;
+    double v = phi * phi * mo->var, e = phi * mo->dev;
+    double b = mo->real_even ? v + (e + 0.5 * v) * (e + 0.5 * v) : e * (2.0 + e);
+    return b * ratio;
+}
+
+/* Decides the far-field shortcut for one axis and builds its table of P
+ * over the receivers' theta = (X - c)/Z - theta0 (the box's corners, within
+ * the caller's theta_max). The error budget: the approximation tol/4, the
+ * planner's rule tol/2, Catmull-Rom tol/4 at the finest period of P,
+ * lambda/D (the autocorrelation of t reaches |s| <= D). */
+alf_result alf__plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gather_desc *d, int k, double tol,
+                           char *why, size_t whylen)
+{
+    const char *an = k ? "y" : "x";
+    const alf_interval *iv;
+    int niv = alf_transformer_support(a->t, &iv);
+    if (niv == 0 || a->n == 0) {
+        snprintf(why, whylen, "%s far field n/a (no distributed part)", an);
+        return ALF_OK;
+    }
+    double l = g->lambda, c = 0.5 * (iv[0].lo + iv[niv - 1].hi), half = 0.5 * (iv[niv - 1].hi - iv[0].lo);
+    double Xlo = d->receivers.lo[k], Xhi = d->receivers.hi[k], Zlo = d->receivers.lo[2], Zhi = d->receivers.hi[2];
+    double ftol = 0.25 * tol, flimit = tol > 1e-3 ? tol : 1e-3;
+    p->fresnel_number = half * half / (l * Zlo);
+    const char *no = d->far_field < 0 ? "off by request"
+                     : g->method == ALF_METHOD_BRUTE ? "not with the brute method (the paper's loop, the reference)"
+                     : g->levels > 1 ? "not with progressive levels"
+                     : a->psrc ? "not for a point source (plane waves only)" : NULL;
+    if (a->psrc) {
+        snprintf(why, whylen, "%s far field %s: N_F %.3g", an, no, p->fresnel_number);
+        return ALF_OK;
+    }
+    double phi = M_PI * p->fresnel_number;
+    const alf_tx_desc *txd = k ? &d->occ.y : &d->occ.x;
+    far_moments mo;
+    far_moments_of(a, txd, c, half, &mo);
+    /* A lens: the bare aperture's form (above), real and even, at the worst
+     * 1/Z - 1/f, where it bounds lower than the lens's chirp kept in t. */
+    int lens = 0;
+    if (mo.known && txd->kind == ALF_TX_LENS) {
+        double fl = txd->focal, nl = half * half * fmax(fabs(1.0 / Zlo - 1.0 / fl), fabs(1.0 / Zhi - 1.0 / fl)) / l;
+        far_moments ml = mo;
+        ml.real_even = 1;
+        if (far_bound(&ml, M_PI * nl, 1.0) <= far_bound(&mo, phi, 1.0)) {
+            lens = 1;
+            mo = ml;
+            p->fresnel_number = nl;
+            phi = M_PI * nl;
+        }
+    }
+    const char *ltag = lens ? " (the lens's aperture at 1/Z - 1/f)" : "";
+    /* P in closed form: the lens's aperture form, or t's own power spectrum */
+    int marg = !lens && alf__transformer_has_marginal(a->t);
+    /* M0^2 >= Pk: the bound can only grow once the table shows the peak */
+    p->far_field_error = far_bound(&mo, phi, 1.0);
+    if (no) {
+        snprintf(why, whylen, "%s far field %s: N_F %.3g, bound %.2g", an, no, p->fresnel_number, p->far_field_error);
+        return ALF_OK;
+    }
+    int force = d->far_field > 0;
+    if (!force && !(p->far_field_error <= ftol)) {
+        if (mo.known)
+            snprintf(why, whylen, "%s near/intermediate zone: N_F=%.3g%s, bound %.2g > tol/4 = %.2g", an,
+                     p->fresnel_number, ltag, p->far_field_error, ftol);
+        else
+            snprintf(why, whylen, "%s near/intermediate zone: N_F=%.3g, far-field bound unknown (t not known here)",
+                     an, p->fresnel_number);
+        return ALF_OK;
+    }
+    double tlo = INFINITY, thi = -INFINITY, Xv[2] = {Xlo, Xhi}, Zv[2] = {Zlo, Zhi};
+    for (int i = 0; i < 2; i++)
+        for (int j = 0; j < 2; j++) {
+            double th = (Xv[i] - c) / Zv[j] - a->th0;
+            tlo = fmin(tlo, th);
+            thi = fmax(thi, th);
+        }
+    double hint = d->theta_max[k];
+    if (hint > 0.0 && fmax(tlo, -hint) <= fmin(thi, hint)) {
+        tlo = fmax(tlo, -hint);
+        thi = fmin(thi, hint);
+    }
+    double ppp = alf__nodes_per_period(ftol), dth = l / (2.0 * half) / ppp;
+    double nodes = ceil((thi - tlo) / dth) + 5.0;
+    /* Work, in transformer evaluations: a node of P costs a sum over the
+     * axis's samples, as a receiver's gather does; a closed form one. */
+    double ncost = lens || marg ? 1.0 : (double)a->n, rcost = (double)a->n;
+    const char *cost = NULL;
+    char costbuf[160];
+    if (nodes > (double)TABLE_MAX_NODES) {
+        snprintf(costbuf, sizeof costbuf, "its table would need %.0f nodes (> %ld)", nodes, TABLE_MAX_NODES);
+        cost = costbuf;
+    } else if (!force && d->receiver_count > 0 && nodes * ncost > (double)d->receiver_count * rcost) {
+        snprintf(costbuf, sizeof costbuf, "its table of %.0f nodes costs more than the %ld receivers", nodes,
+                 d->receiver_count);
+        cost = costbuf;
+    } else if (!force && d->receiver_count <= 0 && g->method == ALF_METHOD_SEPARABLE &&
+               nodes * ncost > (double)FAR_NODES_UNCOUNTED * rcost) {
+        snprintf(costbuf, sizeof costbuf,
+                 "its table of %.0f nodes costs more than the %ld receivers' gathers a separable gather spends "
+                 "on an unknown receiver count", nodes, FAR_NODES_UNCOUNTED);
+        cost = costbuf;
+    } else if (!force && g->method == ALF_METHOD_TABLE) {
+        table_dims td;
+        alf__table_size(g, a, d, k, tol, &td);
+        if ((double)td.tn * (double)td.tnz * rcost <= nodes * ncost) {
+            snprintf(costbuf, sizeof costbuf, "the exact X x 1/Z table (%ld x %ld) costs no more than its %.0f nodes",
+                     td.tn, td.tnz, nodes);
+            cost = costbuf;
+        }
+    }
+    if (cost) {
+        snprintf(why, whylen, "%s far field%s not used: N_F %.3g%s, bound %.2g, but %s", an,
+                 force ? " (forced)" : "", p->fresnel_number, ltag, p->far_field_error, cost);
+        return ALF_OK;
+    }
+    long fn = (long)nodes;
+    double *tab = malloc(sizeof *tab * (size_t)fn);
+    if (!tab) return ALF_ERR_ALLOC;
+    double th0 = tlo - 2.0 * dth;
+    /* Z = infinity: theta no longer depends on x (the lens's form: P_a in
+     * closed form; slits and gratings: their power spectrum); each node
+     * independent. */
+    double aw = txd->width;
+#pragma omp parallel for schedule(static)
+    for (long j = 0; j < fn; j++) {
+        double th = th0 + (double)j * dth, s = 0.0;
+        if (lens) {
+            s = aw * alf__sinc(aw * th / l);
+            s *= s;
+        } else if (marg) {
+            s = alf__transformer_marginal(a->t, th);
+        } else {
+            s = alf__far_sum(a, th);
+        }
+        tab[j] = s;
+    }
+    double pk = 0.0;
+    for (long j = 2; j < fn - 2; j++) pk = fmax(pk, tab[j]);
+    p->far_field_error = far_bound(&mo, phi, pk > 0.0 ? mo.m0 * mo.m0 / pk : INFINITY);
+    if (!force && !(p->far_field_error <= ftol)) {
+        free(tab);
+        snprintf(why, whylen, "%s near/intermediate zone: N_F=%.3g%s, bound %.2g (of the receivers' peak) > tol/4 = %.2g",
+                 an, p->fresnel_number, ltag, p->far_field_error, ftol);
+        return ALF_OK;
+    }
+    a->ftab = tab;
+    a->fn = (int)fn;
+    a->fc = c;
+    a->fth0 = th0;
+    a->fdth = dth;
+    p->far_field = 1;
+    p->table_n = a->fn;
+    p->table_nz = 1;
+    int beyond = !(p->far_field_error <= flimit);
+    if (beyond) g->plan.far_field_beyond = 1;
+    snprintf(why, whylen, "%s far field%s: N_F %.3g%s, bound %.2g %s %s %.2g: 1D table of %d nodes over theta [%.4g, %.4g] "
+             "(%.0f per lambda/D, %s)",
+             an, beyond ? " FORCED BEYOND ITS RANGE" : force ? " (forced)" : "", p->fresnel_number, ltag,
+             p->far_field_error, beyond ? ">" : "<=", beyond ? "max(tol, 1e-3)" : force ? "max(tol, 1e-3)" : "tol/4",
+             beyond || force ? flimit : ftol, a->fn, tlo, thi, ppp,
+             lens || marg ? "closed form" : "summed over the samples");
+    return ALF_OK;
+}

@@ -1,0 +1,100 @@
+/* gather_impl.h - the gather's private state, shared by gather.c (evaluation
+ * and creation), plan.c (the sampling planner and the X x 1/Z tables) and
+ * farfield.c (the Fraunhofer shortcut); not installed. */
+#ifndef ALF_GATHER_IMPL_H
+#define ALF_GATHER_IMPL_H
+#include "internal.h"
+
+/* A table larger than this (nodes per axis) is not built: the planner falls
+ * back to the separable gather and says so. */
+#define TABLE_MAX_NODES (4L * 1024 * 1024)
+/* A far-field node summed over the samples costs one receiver's gather (a
+ * closed-form node, lens, slits or grating, one evaluation): a separable
+ * gather that does not know how many receivers it serves (receiver_count 0)
+ * spends no more on a far-field table than this many gathers, the receivers
+ * of a few frame rows. */
+#define FAR_NODES_UNCOUNTED 8192L
+#define MIN_SAMPLES_PER_INTERVAL 4
+#define MAX_LEVELS 8
+
+typedef struct axis {
+    alf_transformer *own;
+    const alf_transformer *t;
+    int open;
+    int n;
+    double *x, *w;
+    /* Progressive levels: samples are stored level by level, level l is
+     * [lstart[l], lstart[l + 1]); after levels 0..k the sum times lscale[k]
+     * is the midpoint rule on a grid 3^(L-1-k) times coarser. */
+    int levels;
+    int lstart[MAX_LEVELS + 1];
+    double lscale[MAX_LEVELS];
+    int npt;
+    const alf_point_term *pt;
+    int psrc;              /* point source along this axis */
+    double xs, zs, th0;
+    int tn, tnz;           /* table nodes along X and along u = 1/Z */
+    double tx0, tdx, tu0, tdu;
+    double *tab;
+    /* Far field: P(theta) = sum_i T(x_i, theta) w_i at fth0 + j fdth,
+     * j < fn, read at theta = (X - fc)/Z - th0. */
+    int fn;
+    double fc, fth0, fdth;
+    double *ftab;
+} axis;
+
+struct alf_gather {
+    double lambda;
+    alf_method method;
+    int levels, lmul;       /* progressive levels; lmul = 3^(levels - 1) */
+    double o[3], u[3], v[3], n[3];
+    axis ax[2];
+    alf_plan plan;
+};
+
+static inline double dot3(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+static inline double theta1(const axis *a, double x) { return a->psrc ? (x - a->xs) / a->zs : a->th0; }
+
+/* One entry of the axis sum, unnormalised: entry i of n distributed
+ * samples, then npt point terms, then the open-space delta. */
+static inline double axis_entry(const axis *a, double lambda, int i, double X, double uz)
+{
+    if (i < a->n) {
+        double x = a->x[i];
+        return alf_transformer_eval(a->t, x, (X - x) * uz - theta1(a, x)) * a->w[i];
+    }
+    i -= a->n;
+    if (i < a->npt) {
+        const alf_point_term *p = &a->pt[i];
+        return p->freq == 0.0 ? p->amp : p->amp * cos(2.0 * M_PI * p->freq * ((X - p->x) * uz - theta1(a, p->x)));
+    }
+    return lambda / (uz + (a->psrc ? 1.0 / a->zs : 0.0));
+}
+
+static inline int axis_entries(const axis *a) { return a->n + a->npt + (a->open ? 1 : 0); }
+
+/* Ix(X, Z) by the axis's own sums (gather.c). */
+double alf__axis_direct(const axis *a, double lambda, double X, double Z);
+/* P(theta) = Int T(x, theta) dx by the axis's midpoint samples (gather.c). */
+double alf__far_sum(const axis *a, double theta);
+
+/* The planner (plan.c): samples for one axis; the X x 1/Z table's size and
+ * the table itself (ALF_METHOD_TABLE). */
+alf_result alf__plan_axis(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gather_desc *d, int k, double tol,
+                          alf_error *err);
+double alf__nodes_per_period(double tol);
+/* Nodes of the X x 1/Z table: along X and along u = 1/Z, their steps and
+ * the first u. */
+typedef struct table_dims {
+    long tn, tnz;
+    double h, du, ulo, ppp;
+} table_dims;
+void alf__table_size(const alf_gather *g, const axis *a, const alf_gather_desc *d, int k, double tol, table_dims *t);
+alf_result alf__build_table(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gather_desc *d, int k, double tol,
+                            char *why, size_t whylen);
+
+/* The far-field shortcut for one axis (farfield.c). */
+alf_result alf__plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gather_desc *d, int k, double tol,
+                         char *why, size_t whylen);
+#endif
