@@ -122,7 +122,8 @@ static void far_moments_of(const axis *a, const alf_tx_desc *td, double c, doubl
         return;
     }
     case ALF_TX_BIN_GRATING: {
-        /* the transformer's slits: floor(W/p) of width duty p at pitch p */
+        /* the transformer's slits: floor(W/p) of width duty p at pitch p,
+         * counted as transformer.c counts them (the 1e-9 keeps W = k p at k) */
         int n = (int)floor(td->width / td->pitch + 1e-9);
         rects_moments(n, td->duty * td->pitch, td->center - 0.5 * (n - 1) * td->pitch, td->pitch, c, half, mo);
         mo->real_even = 1;
@@ -183,7 +184,7 @@ alf_result alf__plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gat
     }
     double l = g->lambda, c = 0.5 * (iv[0].lo + iv[niv - 1].hi), half = 0.5 * (iv[niv - 1].hi - iv[0].lo);
     double Xlo = d->receivers.lo[k], Xhi = d->receivers.hi[k], Zlo = d->receivers.lo[2], Zhi = d->receivers.hi[2];
-    double ftol = 0.25 * tol, flimit = tol > 1e-3 ? tol : 1e-3;
+    double ftol = FAR_TOL_SHARE * tol, flimit = tol > MODEL_TOL_FLOOR ? tol : MODEL_TOL_FLOOR;
     p->fresnel_number = half * half / (l * Zlo);
     const char *no = d->far_field < 0 ? "off by request"
                      : g->method == ALF_METHOD_BRUTE ? "not with the brute method (the paper's loop, the reference)"
@@ -243,7 +244,7 @@ alf_result alf__plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gat
         thi = fmin(thi, hint);
     }
     double ppp = alf__nodes_per_period(ftol), dth = l / (2.0 * half) / ppp;
-    double nodes = ceil((thi - tlo) / dth) + 5.0;
+    double nodes = ceil((thi - tlo) / dth) + (2 * TABLE_GUARD_NODES + 1);
     /* Work, in transformer evaluations: a node of P costs a sum over the
      * axis's samples, as a receiver's gather does; a closed form one. */
     double ncost = lens || marg ? 1.0 : (double)a->n, rcost = (double)a->n;
@@ -279,7 +280,7 @@ alf_result alf__plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gat
     long fn = (long)nodes;
     double *tab = malloc(sizeof *tab * (size_t)fn);
     if (!tab) return ALF_ERR_ALLOC;
-    double th0 = tlo - 2.0 * dth;
+    double th0 = tlo - TABLE_GUARD_NODES * dth;
     /* Z = infinity: theta no longer depends on x (the lens's form: P_a in
      * closed form; slits and gratings: their power spectrum); each node
      * independent. */
@@ -298,7 +299,7 @@ alf_result alf__plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gat
         tab[j] = s;
     }
     double pk = 0.0;
-    for (long j = 2; j < fn - 2; j++) pk = fmax(pk, tab[j]);
+    for (long j = TABLE_GUARD_NODES; j < fn - TABLE_GUARD_NODES; j++) pk = fmax(pk, tab[j]);
     p->far_field_error = far_bound(&mo, phi, pk > 0.0 ? mo.m0 * mo.m0 / pk : INFINITY);
     if (!force && !(p->far_field_error <= ftol)) {
         free(tab);

@@ -256,7 +256,7 @@ alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_err
     g->levels = d->levels > 1 ? d->levels : 1;
     g->lmul = 1;
     for (int l = 1; l < g->levels; l++) g->lmul *= 3;
-    double tol = d->tol > 0.0 ? d->tol : 1e-4;
+    double tol = d->tol > 0.0 ? d->tol : DEFAULT_TOL;
 
     for (int i = 0; i < 3; i++) g->o[i] = d->occ.origin[i];
     if ((r = alf_occluder_frame(&d->occ, g->u, g->v, g->n, err))) goto fail;
@@ -328,7 +328,7 @@ alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_err
     double span = fmax(alf_transformer_span(g->ax[0].t), alf_transformer_span(g->ax[1].t));
     double feat = fmin(alf_transformer_feature(g->ax[0].t), alf_transformer_feature(g->ax[1].t));
     if (feat <= 0.0) feat = fmax(alf_transformer_feature(g->ax[0].t), alf_transformer_feature(g->ax[1].t));
-    double ptol = tol > 1e-3 ? tol : 1e-3;
+    double ptol = tol > MODEL_TOL_FLOOR ? tol : MODEL_TOL_FLOOR;
     g->plan.max_angle = atan(ang);
     g->plan.paraxial_limit = alf_paraxial_limit(span, feat, d->lambda, ptol);
     /* Two regions: the lit beam at its own angle, where the envelope is 1

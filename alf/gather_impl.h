@@ -5,8 +5,11 @@
 #define ALF_GATHER_IMPL_H
 #include "internal.h"
 
-/* A table larger than this (nodes per axis) is not built: the planner falls
- * back to the separable gather and says so. */
+/* A table larger than this (nodes per axis: X x 1/Z, or the far field's
+ * theta) is not built: the planner falls back to the separable gather and
+ * says so. 4M doubles are 32 MiB an axis, and a node costs what a receiver's
+ * gather costs, so a bigger table outweighs a 2k x 2k frame gathered
+ * directly. */
 #define TABLE_MAX_NODES (4L * 1024 * 1024)
 /* A far-field node summed over the samples costs one receiver's gather (a
  * closed-form node, lens, slits or grating, one evaluation): a separable
@@ -14,8 +17,30 @@
  * spends no more on a far-field table than this many gathers, the receivers
  * of a few frame rows. */
 #define FAR_NODES_UNCOUNTED 8192L
+/* A support interval gets at least this many midpoint samples whatever its
+ * frequency: fewer cannot follow the interval's own shape (Table 1's rect
+ * row is a tent in x), and 4 is where 1/sqrt(tol) lands at tol = 1/16. */
 #define MIN_SAMPLES_PER_INTERVAL 4
+/* Progressive levels refine by 3: at 8 every interval's count is a multiple
+ * of 3^7 = 2187, more than any preview needs. */
 #define MAX_LEVELS 8
+/* alf_gather_desc.tol = 0: 1e-4 of peak, well under one step of an 8-bit
+ * frame (1/255 = 3.9e-3). */
+#define DEFAULT_TOL 1e-4
+/* Model errors (the paraxial approximation, a forced far field) are flagged
+ * against max(tol, this), not tol: sampling can meet any tol, a model's own
+ * error cannot be tuned away, and 1e-3 of peak is what the validation
+ * tests accept against Fresnel and Rayleigh-Sommerfeld (README). */
+#define MODEL_TOL_FLOOR 1e-3
+/* The far field's share of tol for its approximation (its bound), and again
+ * for the Catmull-Rom interpolation of P: with the rule's tol/2 at the
+ * probes (plan.c) a far-field axis errs by at most tol. */
+#define FAR_TOL_SHARE 0.25
+/* Nodes beyond each end of a table's range: Catmull-Rom reads nodes -1 .. 2
+ * about a cell, so a receiver on the range's last cell still has both
+ * neighbours. A table of a range r at step h has ceil(r/h) + 2 guards + 1
+ * nodes. */
+#define TABLE_GUARD_NODES 2
 
 typedef struct axis {
     alf_transformer *own;

@@ -6,6 +6,63 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* The criterion's margin over Nyquist, for tolerances down to MARGIN_TOL: the
+ * midpoint rule's error falls as 1/M^2, and 2 holds about 1e-5 of peak in
+ * the near zone; tighter tolerances scale it by sqrt(MARGIN_TOL / tol). */
+#define NYQUIST_MARGIN 2.0
+#define MARGIN_TOL 1e-4
+/* The a-posteriori check: PROBE_X receivers across X on PROBE_Z planes (the
+ * nearest, middle and farthest Z): enough to catch a fringe's worst phase
+ * on a few lobes without costing more than the gather it checks. */
+#define PROBE_X 17
+#define PROBE_Z 3
+#define PROBE_RECEIVERS (PROBE_X * PROBE_Z)
+/* Each probe receiver sums M and PROBE_REFINE M samples: M + 3M = 4M
+ * evaluations. The rule errs as 1/M^2, so e(M) = (9/8) |I_M - I_3M|. */
+#define PROBE_REFINE 3
+#define PROBE_EVALS_PER_SAMPLE 4.0
+/* Probing is skipped where it would cost more than this many transformer
+ * evaluations (about a second): there the criterion's count is trusted. */
+#define PROBE_BUDGET 4e8
+/* At most this many refinement rounds, and growth by at most PROBE_MAX_STEP a
+ * round and PROBE_MAX_GROWTH in all: past that the estimate has left the
+ * 1/M^2 regime, and refining stops paying. A round aims PROBE_OVERSHOOT above
+ * the count the 1/M^2 law asks for, so that the next round passes; a round
+ * that did not halve the estimate stops (PROBE_STALL). */
+#define PROBE_ROUNDS 6
+#define PROBE_MAX_STEP 4.0
+#define PROBE_MAX_GROWTH 16.0
+#define PROBE_OVERSHOOT 1.05
+#define PROBE_STALL 0.5
+/* The rule's share of tol at the probes: the rest is for tables and the far
+ * field (FAR_TOL_SHARE). */
+#define RULE_TOL_SHARE 0.5
+/* Samples per axis past this fail with ALF_ERR_ALLOC: 50M samples are
+ * 800 MB of positions and weights, and a gather per receiver of 1e8
+ * evaluations is no longer a renderer's. */
+#define MAX_SAMPLES_PER_AXIS 50000000
+/* A table step along X where the pattern has no span (one point term):
+ * an eighth of the box, or this (m) for a box of zero width. */
+#define TABLE_FLAT_STEPS 8.0
+#define TABLE_MIN_STEP 1e-6
+/* Receivers within this relative spread of Z are on one plane (positions
+ * rounded through float): the table then has one row in 1/Z. */
+#define ONE_PLANE_REL 1e-9
+/* alf_paraxial_limit bisects angles in [0, PARAXIAL_MAX_ANGLE] rad (beyond a
+ * radian the error model is meaningless) PARAXIAL_BISECTIONS times, far past
+ * double precision. */
+#define PARAXIAL_MAX_ANGLE 1.0
+#define PARAXIAL_BISECTIONS 100
+
+/* The far zone's floor of samples per interval: there the oscillation is
+ * slow and the rule's endpoint and kink terms are left, (h^2/24) [T'] ~
+ * 1/(3 M^2) of peak per interval (measured 1.7e-3 at M = 25), so M >= 1/sqrt(tol). */
+static int kink_floor(double tol)
+{
+    int m = (int)ceil(1.0 / sqrt(tol));
+    return m < MIN_SAMPLES_PER_INTERVAL ? MIN_SAMPLES_PER_INTERVAL : m;
+}
+
 
 int alf_plan_samples(const alf_transformer *t, double lambda, double fmax, double margin)
 {
@@ -39,9 +96,9 @@ double alf_paraxial_error_model(double span, double feature, double lambda, doub
 
 double alf_paraxial_limit(double span, double feature, double lambda, double tol)
 {
-    double lo = 0.0, hi = 1.0;
+    double lo = 0.0, hi = PARAXIAL_MAX_ANGLE;
     if (alf_paraxial_error_model(span, feature, lambda, hi, hi) <= tol) return hi;
-    for (int it = 0; it < 100; it++) {
+    for (int it = 0; it < PARAXIAL_BISECTIONS; it++) {
         double mid = 0.5 * (lo + hi);
         if (alf_paraxial_error_model(span, feature, lambda, mid, mid) <= tol) lo = mid; else hi = mid;
     }
@@ -114,18 +171,19 @@ static double midpoint_sum(const axis *a, const alf_interval *iv, int niv, const
 }
 
 /* Estimated error of the rule with m samples, relative to the axis's peak
- * over the probes: 17 receivers across X at the nearest, middle and
+ * over the probes: PROBE_X receivers across X at the nearest, middle and
  * farthest Z (point terms are exact and cancel). */
 static double probe_error(const axis *a, double lambda, const alf_interval *iv, int niv, const int *m, double Xlo,
                           double Xhi, double Zlo, double Zhi)
 {
     (void)lambda;
     double worst = 0.0, peak = 0.0;
-    double zs[3] = {Zlo, 0.5 * (Zlo + Zhi), Zhi};
-    for (int kz = 0; kz < (Zhi > Zlo ? 3 : 1); kz++)
-        for (int kx = 0; kx < 17; kx++) {
-            double X = Xlo + (Xhi - Xlo) * kx / 16.0;
-            double coarse = midpoint_sum(a, iv, niv, m, 1, X, zs[kz]), fine = midpoint_sum(a, iv, niv, m, 3, X, zs[kz]);
+    double zs[PROBE_Z] = {Zlo, 0.5 * (Zlo + Zhi), Zhi};
+    for (int kz = 0; kz < (Zhi > Zlo ? PROBE_Z : 1); kz++)
+        for (int kx = 0; kx < PROBE_X; kx++) {
+            double X = Xlo + (Xhi - Xlo) * kx / (double)(PROBE_X - 1);
+            double coarse = midpoint_sum(a, iv, niv, m, 1, X, zs[kz]);
+            double fine = midpoint_sum(a, iv, niv, m, PROBE_REFINE, X, zs[kz]);
             worst = fmax(worst, fabs(coarse - fine) * 9.0 / 8.0);
             peak = fmax(peak, fabs(fine));
         }
@@ -155,14 +213,8 @@ alf_result alf__plan_axis(alf_gather *g, axis *a, alf_axis_plan *p, const alf_ga
     if (d->theta_max[k] > 0.0 && d->theta_max[k] < th) th = d->theta_max[k];
     double slope = 1.0 / Zlo + (a->psrc ? 1.0 / a->zs : 0.0);
     p->fmax = alf_transformer_local_freq(a->t, th, slope);
-    /* The midpoint rule's error falls as 1/M^2: a margin of 2 over Nyquist
-     * holds about 1e-5 of peak in the near zone, tighter tolerances scale it
-     * by sqrt. In the far zone the oscillation is slow and what is left is
-     * the rule's endpoint and kink terms, (h^2/24) [T'] ~ 1/(3 M^2) of peak
-     * per interval (measured 1.7e-3 at M = 25): a floor of 1/sqrt(tol). */
-    double margin = 2.0 * (tol < 1e-4 ? sqrt(1e-4 / tol) : 1.0);
-    int floor_m = (int)ceil(1.0 / sqrt(tol));
-    if (floor_m < MIN_SAMPLES_PER_INTERVAL) floor_m = MIN_SAMPLES_PER_INTERVAL;
+    double margin = NYQUIST_MARGIN * (tol < MARGIN_TOL ? sqrt(MARGIN_TOL / tol) : 1.0);
+    int floor_m = kink_floor(tol);
     double width = 0.0;
     for (int i = 0; i < niv; i++) width += iv[i].hi - iv[i].lo;
     int *m = malloc(sizeof *m * (size_t)(niv > 0 ? niv : 1));
@@ -188,19 +240,20 @@ alf_result alf__plan_axis(alf_gather *g, axis *a, alf_axis_plan *p, const alf_ga
      * actual error depends on more (kinks, endpoints, the zone). So check it:
      * at probe receivers compare M samples with 3M (error ~ 1/M^2, so
      * e(M) ~ 9/8 |I_M - I_3M|) and refine until each axis holds tol / 2. */
-    /* Probing costs 51 receivers at M and 3M: skip it where that is more
-     * than the criterion's own count can be trusted to need (and fail fast
-     * on counts past the limit). */
-    if (d->samples == 0 && total <= 50000000 && (double)total * 4.0 * 51.0 <= 4e8) {
-        /* at most 16 times the criterion's count, and only while refining
-         * pays: outside the rule's 1/M^2 regime the estimate stops falling */
-        double grown = 1.0, last = INFINITY;
-        for (int it = 0; it < 6; it++) {
+    /* Probing costs PROBE_RECEIVERS receivers at M and 3M: skip it where that
+     * is more than the criterion's own count can be trusted to need (and fail
+     * fast on counts past the limit). */
+    if (d->samples == 0 && total <= MAX_SAMPLES_PER_AXIS &&
+        (double)total * PROBE_EVALS_PER_SAMPLE * PROBE_RECEIVERS <= PROBE_BUDGET) {
+        /* at most PROBE_MAX_GROWTH times the criterion's count, and only while
+         * refining pays: outside the rule's 1/M^2 regime the estimate stops falling */
+        double grown = 1.0, last = INFINITY, goal = RULE_TOL_SHARE * tol;
+        for (int it = 0; it < PROBE_ROUNDS; it++) {
             double e = probe_error(a, g->lambda, iv, niv, m, Xlo, Xhi, Zlo, Zhi);
             p->probe_error = e;
-            if (!(e > 0.5 * tol) || e > 0.5 * last || grown >= 16.0) break;
+            if (!(e > goal) || e > PROBE_STALL * last || grown >= PROBE_MAX_GROWTH) break;
             last = e;
-            double f = fmin(fmin(4.0, 1.05 * sqrt(e / (0.5 * tol))), 16.0 / grown);
+            double f = fmin(fmin(PROBE_MAX_STEP, PROBE_OVERSHOOT * sqrt(e / goal)), PROBE_MAX_GROWTH / grown);
             grown *= f;
             total = 0;
             for (int i = 0; i < niv; i++) {
@@ -208,13 +261,13 @@ alf_result alf__plan_axis(alf_gather *g, axis *a, alf_axis_plan *p, const alf_ga
                 if (m[i] % g->lmul) m[i] += g->lmul - m[i] % g->lmul;
                 total += m[i];
             }
-            if (total > 50000000) break;
+            if (total > MAX_SAMPLES_PER_AXIS) break;
         }
     }
-    if (total > 50000000) {
+    if (total > MAX_SAMPLES_PER_AXIS) {
         free(m);
-        return alf__fail(err, ALF_ERR_ALLOC, "gather: %d samples per axis requested (fmax %.3g /m); limit is 50000000",
-                         total, p->fmax);
+        return alf__fail(err, ALF_ERR_ALLOC, "gather: %d samples per axis requested (fmax %.3g /m); limit is %d",
+                         total, p->fmax, MAX_SAMPLES_PER_AXIS);
     }
     if (fill_samples(a, g, iv, niv, m, total)) {
         free(m);
@@ -244,13 +297,13 @@ void alf__table_size(const alf_gather *g, const axis *a, const alf_gather_desc *
     /* |Ix|'s band limit in X is span / (lambda Z); in u = 1/Z the phase
      * difference of two occluder points varies at span max|X - x| / lambda. */
     double fX = span / (l * Zlo);
-    double h = fX > 0.0 ? 1.0 / (fX * ppp) : (Xhi - Xlo) / 8.0;
-    if (!(h > 0.0)) h = 1e-6;
-    long tn = (long)ceil((Xhi - Xlo) / h) + 5;
+    double h = fX > 0.0 ? 1.0 / (fX * ppp) : (Xhi - Xlo) / TABLE_FLAT_STEPS;
+    if (!(h > 0.0)) h = TABLE_MIN_STEP;
+    long tn = (long)ceil((Xhi - Xlo) / h) + 2 * TABLE_GUARD_NODES + 1;
     long tnz = 1;
     double du = 0.0, ulo = 1.0 / Zhi, uhi = 1.0 / Zlo;
     /* receivers on one plane, up to rounding of their positions */
-    if (Zhi - Zlo <= 1e-9 * Zlo) Zhi = Zlo;
+    if (Zhi - Zlo <= ONE_PLANE_REL * Zlo) Zhi = Zlo;
     if (Zhi > Zlo) {
         const alf_interval *iv;
         int niv = alf_transformer_support(a->t, &iv);
@@ -258,7 +311,7 @@ void alf__table_size(const alf_gather *g, const axis *a, const alf_gather_desc *
         double reach = fmax(fabs(Xlo - xc), fabs(Xhi - xc)) + span;
         double fu = span * reach / l + 1.0;
         du = 1.0 / (fu * ppp);
-        tnz = (long)ceil((uhi - ulo) / du) + 5;
+        tnz = (long)ceil((uhi - ulo) / du) + 2 * TABLE_GUARD_NODES + 1;
     }
     *t = (table_dims){tn, tnz, h, du, ulo, ppp};
 }
@@ -292,9 +345,9 @@ alf_result alf__build_table(alf_gather *g, axis *a, alf_axis_plan *p, const alf_
     a->tn = (int)tn;
     a->tnz = (int)tnz;
     a->tdx = h;
-    a->tx0 = Xlo - 2.0 * h;
+    a->tx0 = Xlo - TABLE_GUARD_NODES * h;
     a->tdu = du;
-    a->tu0 = tnz > 1 ? ulo - 2.0 * du : ulo;
+    a->tu0 = tnz > 1 ? ulo - TABLE_GUARD_NODES * du : ulo;
     long total = tn * tnz;
     /* Each node is independent: the split over threads cannot change a value. */
 #pragma omp parallel for schedule(static)
