@@ -198,6 +198,53 @@ typedef struct alf_gather_desc {
                                plan says so), -1: never */
 } alf_gather_desc;
 
+/* How an axis's X x 1/Z table was decided (alf_axis_plan.table). */
+typedef enum alf_table_status {
+    ALF_TABLE_NOT_ASKED = 0,  /* the method is not TABLE: no table considered */
+    ALF_TABLE_BUILT,          /* built, table_n x table_nz nodes, read by Catmull-Rom */
+    ALF_TABLE_OPEN,           /* nothing to tabulate (an open axis: no distributed part and no point
+                                 terms): the factor is exact */
+    ALF_TABLE_OVER_CAP,       /* table_need_n x table_need_nz is over the node cap (4M = 4 * 1024 * 1024
+                                 nodes an axis): direct sums used */
+    ALF_TABLE_DEARER,         /* more nodes than receiver_count receivers (a node costs one receiver's
+                                 gather): direct sums used */
+    ALF_TABLE_FAR_FIELD       /* the axis uses the far field instead (far is TAKEN or FORCED_BEYOND) */
+} alf_table_status;
+
+/* Whether an axis uses the far-field shortcut (alf_axis_plan.far); why not
+ * is in alf_axis_plan.far_why. */
+typedef enum alf_far_status {
+    ALF_FAR_NOT_APPLICABLE = 0, /* not for this gather or axis: brute method, levels, point source,
+                                   no distributed part, or desc.far_field = -1 */
+    ALF_FAR_DECLINED,           /* weighed and not used: its bound > tol/4 (or unknown), or its table
+                                   costs more than the alternative */
+    ALF_FAR_TAKEN,              /* used, within its range: bound <= tol/4, or forced and bound
+                                   <= max(tol, 1e-3) */
+    ALF_FAR_FORCED_BEYOND       /* used because forced (desc.far_field = 1) although its bound
+                                   > max(tol, 1e-3); alf_plan.far_field_beyond is set */
+} alf_far_status;
+
+/* Why an axis does not use the far field; ALF_FAR_WHY_NONE where it does. */
+typedef enum alf_far_why {
+    ALF_FAR_WHY_NONE = 0,
+    /* NOT_APPLICABLE, in the order the planner tests them (the first that holds): */
+    ALF_FAR_WHY_NO_DISTRIBUTED,   /* no distributed part to tabulate (open axis, pinholes) */
+    ALF_FAR_WHY_OFF,              /* desc.far_field = -1 */
+    ALF_FAR_WHY_BRUTE,            /* the brute method: the paper's loop, kept as the reference */
+    ALF_FAR_WHY_LEVELS,           /* progressive levels (desc.levels > 1) */
+    ALF_FAR_WHY_POINT_SOURCE,     /* a point source: the shortcut is for plane waves */
+    /* DECLINED, by its error: */
+    ALF_FAR_WHY_BOUND,            /* far_field_error > tol/4 */
+    ALF_FAR_WHY_BOUND_UNKNOWN,    /* t is not known to the planner (far_field_error INFINITY) */
+    ALF_FAR_WHY_BOUND_AT_PEAK,    /* within tol/4 of M0^2, but > tol/4 of the peak of P over the
+                                     receivers, which the built table showed (receivers off the beam) */
+    /* DECLINED, by its cost (far_nodes; all but OVER_CAP only when not forced): */
+    ALF_FAR_WHY_OVER_CAP,         /* far_nodes over the node cap (4M) */
+    ALF_FAR_WHY_DEARER,           /* its nodes cost more than receiver_count receivers' gathers */
+    ALF_FAR_WHY_DEARER_UNCOUNTED, /* separable, receiver_count 0: more than 8192 receivers' gathers */
+    ALF_FAR_WHY_TABLE_CHEAPER     /* TABLE: the X x 1/Z table (table_need_n x table_need_nz) costs no more */
+} alf_far_why;
+
 /* The planner's choice for one axis. */
 typedef struct alf_axis_plan {
     int samples;            /* occluder samples used along this axis */
@@ -205,35 +252,62 @@ typedef struct alf_axis_plan {
     double fmax;            /* estimated local frequency, cycles per metre */
     int intervals;          /* support intervals sampled */
     int points;             /* point terms evaluated directly */
-    int table_n, table_nz;  /* ALF_METHOD_TABLE: nodes along X (or Y) and along 1/Z;
-                               far field: nodes along theta, and 1 */
     double probe_error;     /* the rule's error estimated at probe receivers, relative to peak (planner's count) */
+    alf_table_status table; /* the X x 1/Z table's fate (NOT_ASKED unless the method is TABLE) */
+    int table_n, table_nz;  /* nodes read at evaluation: the X x 1/Z table's along X (or Y) and along
+                               1/Z (table BUILT); the far field's along theta, and 1 (far TAKEN or
+                               FORCED_BEYOND); else 0 */
+    long table_need_n, table_need_nz; /* the X x 1/Z table the planner sized, built or not (the sizes
+                               OVER_CAP, DEARER and FAR_WHY_TABLE_CHEAPER compare); 0 where none was sized */
     /* Far field (Fraunhofer): with a plane wave at theta0, Ix = P((X - c)/Z - theta0) / (lambda Z),
      * P(theta) = Int T(x, theta) dx (the power spectrum of t) tabulated once over the receivers'
      * angles, O(1) a receiver. Chosen where far_field_error <= tol/4, for the separable and
      * table methods (never brute), one level, plane waves, axes with a distributed part.
-     * Slits and gratings fill P in closed form (their power spectrum, exact; the reason says
-     * "closed form"), other transformers by the midpoint sum over the axis's samples.
+     * Slits and gratings fill P in closed form (their power spectrum, exact: far_closed_form),
+     * other transformers by the midpoint sum over the axis's samples.
      * Behind a lens (where it bounds lower) the lens's chirp cancels against propagation's:
      * P is the bare aperture's a^2 sinc^2(a theta/lambda), 1/Z becomes 1/Z - 1/f, and at the
-     * focal plane Z = f it is exact (bound 0), the reason saying "the lens's aperture". */
-    int far_field;          /* 1: this axis uses it */
+     * focal plane Z = f it is exact (bound 0): far_lens_form. */
+    alf_far_status far;
+    alf_far_why far_why;
+    int far_field;          /* 1: this axis uses it (far is TAKEN or FORCED_BEYOND) */
+    int far_closed_form;    /* 1: P's nodes are (or would be) filled in closed form - the lens's aperture,
+                               or slits' and gratings' power spectrum - one evaluation a node; 0: summed
+                               over the samples, a receiver's gather a node. Set where far_field_error is */
+    int far_lens_form;      /* 1: the lens's aperture form at 1/Z - 1/f is used (fresnel_number and
+                               far_field_error are its) */
+    double far_nodes;       /* nodes P's table needs over the receivers' angles (2 guards each end), once the
+                               planner sized it (its cost decides, DECLINED by cost says which); else 0 */
+    double far_theta_lo, far_theta_hi; /* rad: the receivers' range of theta (the box's corners within
+                               desc.theta_max) that P's table covers; set with far_nodes */
     double fresnel_number;  /* N_F = (D/2)^2 / (lambda Zmin), D the pattern's span about its centre c;
-                               a lens's aperture form: (D/2)^2 max |1/Z - 1/f| / lambda over the box */
+                               a lens's aperture form: (D/2)^2 max |1/Z - 1/f| / lambda over the box.
+                               0 where there is no distributed part */
     double far_field_error; /* bound on the shortcut's error at the worst Z, relative to the peak over the
                                receivers (plane waves; INFINITY where t is not known to the planner,
-                               a sampled or borrowed transformer; 0 for a point source) */
+                               a sampled or borrowed transformer; 0 for a point source or no
+                               distributed part, where it is not computed) */
 } alf_axis_plan;
 
 typedef struct alf_plan {
     alf_axis_plan x, y;
+    alf_method method;      /* the method the gather runs (desc.method) */
+    double tol;             /* the target used: desc.tol, or 1e-4 where that is 0 */
+    int samples_forced;     /* 1: desc.samples fixed the counts (undersampled says whether below the
+                               criterion); 0: the planner's, Nyquist x margin checked at probe receivers */
     int undersampled;       /* a forced sample count below the criterion */
+    int far_field_forced;   /* desc.far_field > 0: the shortcut wherever it applies, its bound aside
+                               (the cap on its table still holds) */
+    int point_source;       /* lit by a point source: no far field (fresnel_number still set) */
+    long receiver_count;    /* desc.receiver_count (0: unknown), what table costs were weighed against */
     double max_angle;       /* rad, largest receiver angle from the occluder's axis */
-    double paraxial_limit;  /* rad, angle beyond which the paraxial model errs more than tol */
+    double paraxial_limit;  /* rad, angle beyond which the paraxial model errs more than max(tol, 1e-3) */
     double paraxial_error;  /* the model's estimate of the paraxial error over the receivers, /peak */
     int beyond_paraxial;    /* paraxial_error > max(tol, 1e-3) */
-    int far_field_beyond;   /* a forced far field whose far_field_error > max(tol, 1e-3) */
-    char reason[1024];      /* one line: what was chosen and why */
+    int far_field_beyond;   /* a forced far field whose far_field_error > max(tol, 1e-3) (an axis's far
+                               is ALF_FAR_FORCED_BEYOND) */
+    char reason[1024];      /* one line of prose, written from the fields above: what was chosen and why.
+                               For people; test the fields */
 } alf_plan;
 
 typedef struct alf_gather alf_gather;

@@ -167,74 +167,62 @@ static double far_bound(const far_moments *mo, double phi, double ratio)
     return b * ratio;
 }
 
-/* Decides the far-field shortcut for one axis and builds its table of P
- * over the receivers' theta = (X - c)/Z - theta0 (the box's corners, within
- * the caller's theta_max). The error budget: the approximation tol/4, the
- * planner's rule tol/2, Catmull-Rom tol/4 at the finest period of P,
- * lambda/D (the autocorrelation of t reaches |s| <= D). */
-alf_result alf__plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gather_desc *d, int k, double tol,
-                           char *why, size_t whylen)
+/* The far field's inputs for one axis, as the decision builds them. */
+typedef struct far_ctx {
+    double c, half;         /* the pattern's centre and half span */
+    double phi;             /* pi N_F of the form used */
+    double dth, ppp;        /* P's node step and nodes per lambda/D */
+    far_moments mo;         /* of the form used */
+} far_ctx;
+
+/* The first reason that rules the shortcut out for this gather and axis,
+ * before any bound (ALF_FAR_WHY_NONE: it may apply). */
+static alf_far_why far_excluded(const alf_gather *g, const axis *a, const alf_gather_desc *d)
 {
-    const char *an = k ? "y" : "x";
-    const alf_interval *iv;
-    int niv = alf_transformer_support(a->t, &iv);
-    if (niv == 0 || a->n == 0) {
-        snprintf(why, whylen, "%s far field n/a (no distributed part)", an);
-        return ALF_OK;
-    }
-    double l = g->lambda, c = 0.5 * (iv[0].lo + iv[niv - 1].hi), half = 0.5 * (iv[niv - 1].hi - iv[0].lo);
-    double Xlo = d->receivers.lo[k], Xhi = d->receivers.hi[k], Zlo = d->receivers.lo[2], Zhi = d->receivers.hi[2];
-    double ftol = FAR_TOL_SHARE * tol, flimit = tol > MODEL_TOL_FLOOR ? tol : MODEL_TOL_FLOOR;
-    p->fresnel_number = half * half / (l * Zlo);
-    const char *no = d->far_field < 0 ? "off by request"
-                     : g->method == ALF_METHOD_BRUTE ? "not with the brute method (the paper's loop, the reference)"
-                     : g->levels > 1 ? "not with progressive levels"
-                     : a->psrc ? "not for a point source (plane waves only)" : NULL;
-    if (a->psrc) {
-        snprintf(why, whylen, "%s far field %s: N_F %.3g", an, no, p->fresnel_number);
-        return ALF_OK;
-    }
-    double phi = M_PI * p->fresnel_number;
-    const alf_tx_desc *txd = k ? &d->occ.y : &d->occ.x;
-    far_moments mo;
-    far_moments_of(a, txd, c, half, &mo);
-    /* A lens: the bare aperture's form (above), real and even, at the worst
-     * 1/Z - 1/f, where it bounds lower than the lens's chirp kept in t. */
-    int lens = 0;
-    if (mo.known && txd->kind == ALF_TX_LENS) {
-        double fl = txd->focal, nl = half * half * fmax(fabs(1.0 / Zlo - 1.0 / fl), fabs(1.0 / Zhi - 1.0 / fl)) / l;
-        far_moments ml = mo;
+    if (d->far_field < 0) return ALF_FAR_WHY_OFF;
+    if (g->method == ALF_METHOD_BRUTE) return ALF_FAR_WHY_BRUTE;
+    if (g->levels > 1) return ALF_FAR_WHY_LEVELS;
+    if (a->psrc) return ALF_FAR_WHY_POINT_SOURCE;
+    return ALF_FAR_WHY_NONE;
+}
+
+/* The bound's form: t's own, or a lens's bare aperture at the worst
+ * 1/Z - 1/f (real and even) where that bounds lower than the lens's chirp
+ * kept in t. Sets fresnel_number, far_lens_form, far_closed_form and the
+ * bound before the table shows the receivers' peak (M0^2 >= Pk: the bound
+ * can only grow once it does). */
+static void far_form(const axis *a, const alf_tx_desc *txd, double l, double Zlo, double Zhi, alf_axis_plan *p,
+                     far_ctx *f)
+{
+    f->phi = M_PI * p->fresnel_number;
+    far_moments_of(a, txd, f->c, f->half, &f->mo);
+    if (f->mo.known && txd->kind == ALF_TX_LENS) {
+        double fl = txd->focal;
+        double nl = f->half * f->half * fmax(fabs(1.0 / Zlo - 1.0 / fl), fabs(1.0 / Zhi - 1.0 / fl)) / l;
+        far_moments ml = f->mo;
         ml.real_even = 1;
-        if (far_bound(&ml, M_PI * nl, 1.0) <= far_bound(&mo, phi, 1.0)) {
-            lens = 1;
-            mo = ml;
+        if (far_bound(&ml, M_PI * nl, 1.0) <= far_bound(&f->mo, f->phi, 1.0)) {
+            p->far_lens_form = 1;
+            f->mo = ml;
             p->fresnel_number = nl;
-            phi = M_PI * nl;
+            f->phi = M_PI * nl;
         }
     }
-    const char *ltag = lens ? " (the lens's aperture at 1/Z - 1/f)" : "";
     /* P in closed form: the lens's aperture form, or t's own power spectrum */
-    int marg = !lens && alf__transformer_has_marginal(a->t);
-    /* M0^2 >= Pk: the bound can only grow once the table shows the peak */
-    p->far_field_error = far_bound(&mo, phi, 1.0);
-    if (no) {
-        snprintf(why, whylen, "%s far field %s: N_F %.3g, bound %.2g", an, no, p->fresnel_number, p->far_field_error);
-        return ALF_OK;
-    }
-    int force = d->far_field > 0;
-    if (!force && !(p->far_field_error <= ftol)) {
-        if (mo.known)
-            snprintf(why, whylen, "%s near/intermediate zone: N_F=%.3g%s, bound %.2g > tol/4 = %.2g", an,
-                     p->fresnel_number, ltag, p->far_field_error, ftol);
-        else
-            snprintf(why, whylen, "%s near/intermediate zone: N_F=%.3g, far-field bound unknown (t not known here)",
-                     an, p->fresnel_number);
-        return ALF_OK;
-    }
-    double tlo = INFINITY, thi = -INFINITY, Xv[2] = {Xlo, Xhi}, Zv[2] = {Zlo, Zhi};
+    p->far_closed_form = p->far_lens_form || alf__transformer_has_marginal(a->t);
+    p->far_field_error = far_bound(&f->mo, f->phi, 1.0);
+}
+
+/* The receivers' theta = (X - c)/Z - theta0 over the box's corners, within
+ * the caller's theta_max, and the nodes P needs there. */
+static void far_range(const axis *a, const alf_gather_desc *d, int k, double l, double tol, alf_axis_plan *p,
+                      far_ctx *f)
+{
+    double tlo = INFINITY, thi = -INFINITY;
+    double Xv[2] = {d->receivers.lo[k], d->receivers.hi[k]}, Zv[2] = {d->receivers.lo[2], d->receivers.hi[2]};
     for (int i = 0; i < 2; i++)
         for (int j = 0; j < 2; j++) {
-            double th = (Xv[i] - c) / Zv[j] - a->th0;
+            double th = (Xv[i] - f->c) / Zv[j] - a->th0;
             tlo = fmin(tlo, th);
             thi = fmax(thi, th);
         }
@@ -243,48 +231,45 @@ alf_result alf__plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gat
         tlo = fmax(tlo, -hint);
         thi = fmin(thi, hint);
     }
-    double ppp = alf__nodes_per_period(ftol), dth = l / (2.0 * half) / ppp;
-    double nodes = ceil((thi - tlo) / dth) + (2 * TABLE_GUARD_NODES + 1);
-    /* Work, in transformer evaluations: a node of P costs a sum over the
-     * axis's samples, as a receiver's gather does; a closed form one. */
-    double ncost = lens || marg ? 1.0 : (double)a->n, rcost = (double)a->n;
-    const char *cost = NULL;
-    char costbuf[160];
-    if (nodes > (double)TABLE_MAX_NODES) {
-        snprintf(costbuf, sizeof costbuf, "its table would need %.0f nodes (> %ld)", nodes, TABLE_MAX_NODES);
-        cost = costbuf;
-    } else if (!force && d->receiver_count > 0 && nodes * ncost > (double)d->receiver_count * rcost) {
-        snprintf(costbuf, sizeof costbuf, "its table of %.0f nodes costs more than the %ld receivers", nodes,
-                 d->receiver_count);
-        cost = costbuf;
-    } else if (!force && d->receiver_count <= 0 && g->method == ALF_METHOD_SEPARABLE &&
-               nodes * ncost > (double)FAR_NODES_UNCOUNTED * rcost) {
-        snprintf(costbuf, sizeof costbuf,
-                 "its table of %.0f nodes costs more than the %ld receivers' gathers a separable gather spends "
-                 "on an unknown receiver count", nodes, FAR_NODES_UNCOUNTED);
-        cost = costbuf;
-    } else if (!force && g->method == ALF_METHOD_TABLE) {
+    f->ppp = alf__nodes_per_period(FAR_TOL_SHARE * tol);
+    f->dth = l / (2.0 * f->half) / f->ppp;
+    p->far_theta_lo = tlo;
+    p->far_theta_hi = thi;
+    p->far_nodes = ceil((thi - tlo) / f->dth) + (2 * TABLE_GUARD_NODES + 1);
+}
+
+/* Whether P's table costs more than the alternative, in transformer
+ * evaluations: a node of P costs a sum over the axis's samples, as a
+ * receiver's gather does, or one evaluation in closed form. */
+static alf_far_why far_cost(const alf_gather *g, const axis *a, const alf_gather_desc *d, int k, double tol,
+                            alf_axis_plan *p)
+{
+    double nodes = p->far_nodes, ncost = p->far_closed_form ? 1.0 : (double)a->n, rcost = (double)a->n;
+    int force = d->far_field > 0;
+    if (nodes > (double)TABLE_MAX_NODES) return ALF_FAR_WHY_OVER_CAP;
+    if (force) return ALF_FAR_WHY_NONE;
+    if (d->receiver_count > 0 && nodes * ncost > (double)d->receiver_count * rcost) return ALF_FAR_WHY_DEARER;
+    if (d->receiver_count <= 0 && g->method == ALF_METHOD_SEPARABLE &&
+        nodes * ncost > (double)FAR_NODES_UNCOUNTED * rcost)
+        return ALF_FAR_WHY_DEARER_UNCOUNTED;
+    if (g->method == ALF_METHOD_TABLE) {
         table_dims td;
         alf__table_size(g, a, d, k, tol, &td);
-        if ((double)td.tn * (double)td.tnz * rcost <= nodes * ncost) {
-            snprintf(costbuf, sizeof costbuf, "the exact X x 1/Z table (%ld x %ld) costs no more than its %.0f nodes",
-                     td.tn, td.tnz, nodes);
-            cost = costbuf;
-        }
+        p->table_need_n = td.tn;
+        p->table_need_nz = td.tnz;
+        if ((double)td.tn * (double)td.tnz * rcost <= nodes * ncost) return ALF_FAR_WHY_TABLE_CHEAPER;
     }
-    if (cost) {
-        snprintf(why, whylen, "%s far field%s not used: N_F %.3g%s, bound %.2g, but %s", an,
-                 force ? " (forced)" : "", p->fresnel_number, ltag, p->far_field_error, cost);
-        return ALF_OK;
-    }
-    long fn = (long)nodes;
+    return ALF_FAR_WHY_NONE;
+}
+
+/* P at th0 + j dth, j < fn; Z = infinity: theta no longer depends on x (the
+ * lens's form: P_a in closed form; slits and gratings: their power
+ * spectrum); each node independent. NULL: out of memory. */
+static double *far_fill(const axis *a, const alf_axis_plan *p, double l, double aw, long fn, double th0, double dth)
+{
     double *tab = malloc(sizeof *tab * (size_t)fn);
-    if (!tab) return ALF_ERR_ALLOC;
-    double th0 = tlo - TABLE_GUARD_NODES * dth;
-    /* Z = infinity: theta no longer depends on x (the lens's form: P_a in
-     * closed form; slits and gratings: their power spectrum); each node
-     * independent. */
-    double aw = txd->width;
+    if (!tab) return NULL;
+    int lens = p->far_lens_form, marg = p->far_closed_form && !lens;
 #pragma omp parallel for schedule(static)
     for (long j = 0; j < fn; j++) {
         double th = th0 + (double)j * dth, s = 0.0;
@@ -298,30 +283,62 @@ alf_result alf__plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gat
         }
         tab[j] = s;
     }
+    return tab;
+}
+
+/* Decides the far-field shortcut for one axis and builds its table of P
+ * over the receivers' theta = (X - c)/Z - theta0 (the box's corners, within
+ * the caller's theta_max). The error budget: the approximation tol/4, the
+ * planner's rule tol/2, Catmull-Rom tol/4 at the finest period of P,
+ * lambda/D (the autocorrelation of t reaches |s| <= D). The decision is
+ * left in p (far, far_why and the numbers behind them). */
+alf_result alf__plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gather_desc *d, int k, double tol)
+{
+    const alf_interval *iv;
+    int niv = alf_transformer_support(a->t, &iv);
+    p->far = ALF_FAR_NOT_APPLICABLE;
+    if (niv == 0 || a->n == 0) {
+        p->far_why = ALF_FAR_WHY_NO_DISTRIBUTED;
+        return ALF_OK;
+    }
+    double l = g->lambda, Zlo = d->receivers.lo[2], Zhi = d->receivers.hi[2];
+    double ftol = FAR_TOL_SHARE * tol, flimit = tol > MODEL_TOL_FLOOR ? tol : MODEL_TOL_FLOOR;
+    far_ctx f = {.c = 0.5 * (iv[0].lo + iv[niv - 1].hi), .half = 0.5 * (iv[niv - 1].hi - iv[0].lo)};
+    p->fresnel_number = f.half * f.half / (l * Zlo);
+    p->far_why = far_excluded(g, a, d);
+    if (a->psrc) return ALF_OK;
+    const alf_tx_desc *txd = k ? &d->occ.y : &d->occ.x;
+    far_form(a, txd, l, Zlo, Zhi, p, &f);
+    if (p->far_why != ALF_FAR_WHY_NONE) return ALF_OK;
+    p->far = ALF_FAR_DECLINED;
+    int force = d->far_field > 0;
+    if (!force && !(p->far_field_error <= ftol)) {
+        p->far_why = f.mo.known ? ALF_FAR_WHY_BOUND : ALF_FAR_WHY_BOUND_UNKNOWN;
+        return ALF_OK;
+    }
+    far_range(a, d, k, l, tol, p, &f);
+    if ((p->far_why = far_cost(g, a, d, k, tol, p)) != ALF_FAR_WHY_NONE) return ALF_OK;
+    long fn = (long)p->far_nodes;
+    double th0 = p->far_theta_lo - TABLE_GUARD_NODES * f.dth;
+    double *tab = far_fill(a, p, l, txd->width, fn, th0, f.dth);
+    if (!tab) return ALF_ERR_ALLOC;
     double pk = 0.0;
     for (long j = TABLE_GUARD_NODES; j < fn - TABLE_GUARD_NODES; j++) pk = fmax(pk, tab[j]);
-    p->far_field_error = far_bound(&mo, phi, pk > 0.0 ? mo.m0 * mo.m0 / pk : INFINITY);
+    p->far_field_error = far_bound(&f.mo, f.phi, pk > 0.0 ? f.mo.m0 * f.mo.m0 / pk : INFINITY);
     if (!force && !(p->far_field_error <= ftol)) {
         free(tab);
-        snprintf(why, whylen, "%s near/intermediate zone: N_F=%.3g%s, bound %.2g (of the receivers' peak) > tol/4 = %.2g",
-                 an, p->fresnel_number, ltag, p->far_field_error, ftol);
+        p->far_why = ALF_FAR_WHY_BOUND_AT_PEAK;
         return ALF_OK;
     }
     a->ftab = tab;
     a->fn = (int)fn;
-    a->fc = c;
+    a->fc = f.c;
     a->fth0 = th0;
-    a->fdth = dth;
+    a->fdth = f.dth;
     p->far_field = 1;
     p->table_n = a->fn;
     p->table_nz = 1;
-    int beyond = !(p->far_field_error <= flimit);
-    if (beyond) g->plan.far_field_beyond = 1;
-    snprintf(why, whylen, "%s far field%s: N_F %.3g%s, bound %.2g %s %s %.2g: 1D table of %d nodes over theta [%.4g, %.4g] "
-             "(%.0f per lambda/D, %s)",
-             an, beyond ? " FORCED BEYOND ITS RANGE" : force ? " (forced)" : "", p->fresnel_number, ltag,
-             p->far_field_error, beyond ? ">" : "<=", beyond ? "max(tol, 1e-3)" : force ? "max(tol, 1e-3)" : "tol/4",
-             beyond || force ? flimit : ftol, a->fn, tlo, thi, ppp,
-             lens || marg ? "closed form" : "summed over the samples");
+    p->far = p->far_field_error <= flimit ? ALF_FAR_TAKEN : ALF_FAR_FORCED_BEYOND;
+    if (p->far == ALF_FAR_FORCED_BEYOND) g->plan.far_field_beyond = 1;
     return ALF_OK;
 }

@@ -224,10 +224,10 @@ alf_result alf_occluder_frame(const alf_occluder *occ, double u[3], double v[3],
     return ALF_OK;
 }
 
-alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_error *err)
+/* Everything a desc can get wrong before anything is built. */
+static alf_result check_desc(const alf_gather_desc *d, alf_error *err)
 {
     alf_result r;
-    *out = NULL;
     if ((r = alf__positive(err, "wavelength", d->lambda))) return r;
     if (d->method < ALF_METHOD_BRUTE || d->method > ALF_METHOD_TABLE)
         return alf__fail(err, ALF_ERR_PARAM, "gather method = %d is unknown", (int)d->method);
@@ -248,50 +248,47 @@ alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_err
         return alf__fail(err, ALF_ERR_GEOMETRY,
                          "receiver box reaches Z = %g m: receivers must be behind the occluder (Z > 0)",
                          d->receivers.lo[2]);
+    return ALF_OK;
+}
 
-    alf_gather *g = calloc(1, sizeof *g);
-    if (!g) return alf__fail(err, ALF_ERR_ALLOC, "gather: out of memory");
-    g->lambda = d->lambda;
-    g->method = d->method;
-    g->levels = d->levels > 1 ? d->levels : 1;
-    g->lmul = 1;
-    for (int l = 1; l < g->levels; l++) g->lmul *= 3;
-    double tol = d->tol > 0.0 ? d->tol : DEFAULT_TOL;
-
-    for (int i = 0; i < 3; i++) g->o[i] = d->occ.origin[i];
-    if ((r = alf_occluder_frame(&d->occ, g->u, g->v, g->n, err))) goto fail;
-
-    /* The source in the occluder frame. */
-    if (d->src.kind == ALF_SOURCE_PLANE) {
-        double dl[3] = {dot3(d->src.dir, g->u), dot3(d->src.dir, g->v), dot3(d->src.dir, g->n)};
-        if ((r = check_vec(err, "source direction", d->src.dir))) goto fail;
-        if (!(dl[2] > 0.0)) {
-            r = alf__fail(err, ALF_ERR_GEOMETRY,
-                          "plane wave direction (%g, %g, %g) does not travel through the occluder (n . dir = %g <= 0)",
-                          d->src.dir[0], d->src.dir[1], d->src.dir[2], dl[2]);
-            goto fail;
-        }
+/* The source in the occluder frame: a plane wave's tilt per axis, or a
+ * point source's position in front of the occluder. */
+static alf_result place_source(alf_gather *g, const alf_source *src, alf_error *err)
+{
+    alf_result r;
+    if (src->kind == ALF_SOURCE_PLANE) {
+        double dl[3] = {dot3(src->dir, g->u), dot3(src->dir, g->v), dot3(src->dir, g->n)};
+        if ((r = check_vec(err, "source direction", src->dir))) return r;
+        if (!(dl[2] > 0.0))
+            return alf__fail(err, ALF_ERR_GEOMETRY,
+                             "plane wave direction (%g, %g, %g) does not travel through the occluder (n . dir = %g <= 0)",
+                             src->dir[0], src->dir[1], src->dir[2], dl[2]);
         g->ax[0].th0 = dl[0] / dl[2];
         g->ax[1].th0 = dl[1] / dl[2];
-    } else if (d->src.kind == ALF_SOURCE_POINT) {
+        return ALF_OK;
+    }
+    if (src->kind == ALF_SOURCE_POINT) {
         double loc[3];
-        if ((r = check_vec(err, "source position", d->src.pos))) goto fail;
-        alf_gather_to_local(g, d->src.pos, loc);
-        if (!(loc[2] < 0.0)) {
-            r = alf__fail(err, ALF_ERR_GEOMETRY, "point source is not in front of the occluder (its Z = %g m must be < 0)",
-                          loc[2]);
-            goto fail;
-        }
+        if ((r = check_vec(err, "source position", src->pos))) return r;
+        alf_gather_to_local(g, src->pos, loc);
+        if (!(loc[2] < 0.0))
+            return alf__fail(err, ALF_ERR_GEOMETRY,
+                             "point source is not in front of the occluder (its Z = %g m must be < 0)", loc[2]);
         for (int k = 0; k < 2; k++) {
             g->ax[k].psrc = 1;
             g->ax[k].xs = loc[k];
             g->ax[k].zs = -loc[2];
         }
-    } else {
-        r = alf__fail(err, ALF_ERR_PARAM, "source kind = %d is unknown", (int)d->src.kind);
-        goto fail;
+        return ALF_OK;
     }
+    return alf__fail(err, ALF_ERR_PARAM, "source kind = %d is unknown", (int)src->kind);
+}
 
+/* Each axis's transformer (the caller's, or made from the occluder's
+ * desc) and its samples. */
+static alf_result make_axes(alf_gather *g, const alf_gather_desc *d, double tol, alf_error *err)
+{
+    alf_result r;
     for (int k = 0; k < 2; k++) {
         const alf_transformer *given = k ? d->ty : d->tx;
         if (given) {
@@ -299,17 +296,18 @@ alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_err
         } else {
             alf_error e2;
             r = alf_transformer_create(k ? &d->occ.y : &d->occ.x, d->lambda, &g->ax[k].own, &e2);
-            if (r) {
-                alf__fail(err, r, "occluder %s axis: %s", k ? "y" : "x", e2.msg);
-                goto fail;
-            }
+            if (r) return alf__fail(err, r, "occluder %s axis: %s", k ? "y" : "x", e2.msg);
             g->ax[k].t = g->ax[k].own;
         }
-        if ((r = alf__plan_axis(g, &g->ax[k], k ? &g->plan.y : &g->plan.x, d, k, tol, err))) goto fail;
+        if ((r = alf__plan_axis(g, &g->ax[k], k ? &g->plan.y : &g->plan.x, d, k, tol, err))) return r;
     }
+    return ALF_OK;
+}
 
-    /* Paraxial range: the widest angle between a receiver and a point of the
-     * occluder, and how far receivers reach outside the geometric beam. */
+/* Paraxial range: the widest angle between a receiver and a point of the
+ * occluder, and how far receivers reach outside the geometric beam. */
+static void paraxial_range(alf_gather *g, const alf_gather_desc *d, double tol)
+{
     double wide[2], outb[2], beam[2];
     for (int k = 0; k < 2; k++) {
         const alf_interval *iv;
@@ -337,31 +335,56 @@ alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_err
     g->plan.paraxial_error = fmax(alf_paraxial_error_model(span, feat, d->lambda, fmin(in_beam, ang), 0.0),
                                   alf_paraxial_error_model(span, feat, d->lambda, ang, outside));
     g->plan.beyond_paraxial = g->plan.paraxial_error > ptol;
+}
 
-    char why[2][160] = {"", ""}, far[2][320] = {"", ""};
+/* The far field per axis, then the X x 1/Z tables where it is not used. */
+static alf_result make_tables(alf_gather *g, const alf_gather_desc *d, double tol, alf_error *err)
+{
+    alf_result r;
     for (int k = 0; k < 2; k++)
-        if ((r = alf__plan_far(g, &g->ax[k], k ? &g->plan.y : &g->plan.x, d, k, tol, far[k], sizeof far[k]))) {
-            r = alf__fail(err, r, "gather: out of memory for the far-field table");
-            goto fail;
+        if ((r = alf__plan_far(g, &g->ax[k], k ? &g->plan.y : &g->plan.x, d, k, tol)))
+            return alf__fail(err, r, "gather: out of memory for the far-field table");
+    if (g->method != ALF_METHOD_TABLE) return ALF_OK;
+    for (int k = 0; k < 2; k++) {
+        alf_axis_plan *p = k ? &g->plan.y : &g->plan.x;
+        if (g->ax[k].ftab) {
+            p->table = ALF_TABLE_FAR_FIELD;
+        } else if ((r = alf__build_table(g, &g->ax[k], p, d, k, tol))) {
+            return alf__fail(err, r, "gather: out of memory for the %s axis's %ld x %ld table", k ? "y" : "x",
+                             p->table_need_n, p->table_need_nz);
         }
-    if (d->method == ALF_METHOD_TABLE)
-        for (int k = 0; k < 2; k++)
-            if (!g->ax[k].ftab &&
-                (r = alf__build_table(g, &g->ax[k], k ? &g->plan.y : &g->plan.x, d, k, tol, why[k], sizeof why[k])))
-                goto fail;
+    }
+    return ALF_OK;
+}
 
-    snprintf(g->plan.reason, sizeof g->plan.reason,
-             "%s: x %d samples (Nyquist %d, fmax %.3g/m, %d intervals, %d point terms)%s%s; "
-             "y %d samples (Nyquist %d, fmax %.3g/m)%s%s; %s; max angle %.2f deg vs paraxial limit %.2f deg for %.0e%s",
-             alf_method_name(d->method), g->plan.x.samples, g->plan.x.nyquist, g->plan.x.fmax, g->plan.x.intervals,
-             g->plan.x.points, why[0][0] ? ", " : "", why[0], g->plan.y.samples, g->plan.y.nyquist, g->plan.y.fmax,
-             why[1][0] ? ", " : "", why[1],
-             d->samples ? (g->plan.undersampled ? "FORCED BELOW NYQUIST: expect aliasing" : "forced count")
-                        : "planner's count, Nyquist x margin",
-             g->plan.max_angle * 180.0 / M_PI, g->plan.paraxial_limit * 180.0 / M_PI, ptol,
-             g->plan.beyond_paraxial ? " (BEYOND PARAXIAL RANGE)" : "");
-    size_t used = strlen(g->plan.reason);
-    snprintf(g->plan.reason + used, sizeof g->plan.reason - used, "; %s; %s", far[0], far[1]);
+alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_error *err)
+{
+    alf_result r;
+    *out = NULL;
+    if ((r = check_desc(d, err))) return r;
+    alf_gather *g = calloc(1, sizeof *g);
+    if (!g) return alf__fail(err, ALF_ERR_ALLOC, "gather: out of memory");
+    g->lambda = d->lambda;
+    g->method = d->method;
+    g->levels = d->levels > 1 ? d->levels : 1;
+    g->lmul = 1;
+    for (int l = 1; l < g->levels; l++) g->lmul *= 3;
+    double tol = d->tol > 0.0 ? d->tol : DEFAULT_TOL;
+    alf_plan *pl = &g->plan;
+    pl->method = g->method;
+    pl->tol = tol;
+    pl->samples_forced = d->samples > 0;
+    pl->far_field_forced = d->far_field > 0;
+    pl->point_source = d->src.kind == ALF_SOURCE_POINT;
+    pl->receiver_count = d->receiver_count;
+
+    for (int i = 0; i < 3; i++) g->o[i] = d->occ.origin[i];
+    if ((r = alf_occluder_frame(&d->occ, g->u, g->v, g->n, err)) || (r = place_source(g, &d->src, err)) ||
+        (r = make_axes(g, d, tol, err)))
+        goto fail;
+    paraxial_range(g, d, tol);
+    if ((r = make_tables(g, d, tol, err))) goto fail;
+    alf__plan_reason(pl);
     *out = g;
     return ALF_OK;
 fail:

@@ -116,10 +116,11 @@ typedef struct table_dims {
     double h, du, ulo, ppp;
 } table_dims;
 void alf__table_size(const alf_gather *g, const axis *a, const alf_gather_desc *d, int k, double tol, table_dims *t);
-alf_result alf__build_table(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gather_desc *d, int k, double tol,
-                            char *why, size_t whylen);
+alf_result alf__build_table(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gather_desc *d, int k, double tol);
 
 /* The far-field shortcut for one axis (farfield.c). */
-alf_result alf__plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gather_desc *d, int k, double tol,
-                         char *why, size_t whylen);
+alf_result alf__plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gather_desc *d, int k, double tol);
+
+/* Writes p->reason, one line of prose, from p's fields alone (plan_reason.c). */
+void alf__plan_reason(alf_plan *p);
 #endif

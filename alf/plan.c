@@ -316,28 +316,27 @@ void alf__table_size(const alf_gather *g, const axis *a, const alf_gather_desc *
     *t = (table_dims){tn, tnz, h, du, ulo, ppp};
 }
 
-alf_result alf__build_table(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gather_desc *d, int k,
-                              double tol, char *why, size_t whylen)
+alf_result alf__build_table(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gather_desc *d, int k, double tol)
 {
     double l = g->lambda, Xlo = d->receivers.lo[k];
     if (a->n == 0 && a->npt == 0) {
-        snprintf(why, whylen, "open: exact, no table");
+        p->table = ALF_TABLE_OPEN;
         return ALF_OK;
     }
     table_dims td;
     alf__table_size(g, a, d, k, tol, &td);
     long tn = td.tn, tnz = td.tnz;
-    double h = td.h, du = td.du, ulo = td.ulo, ppp = td.ppp;
+    double h = td.h, du = td.du, ulo = td.ulo;
+    p->table_need_n = tn;
+    p->table_need_nz = tnz;
     if ((double)tn * (double)tnz > (double)TABLE_MAX_NODES) {
-        snprintf(why, whylen, "table would need %ld x %ld nodes (> %ld): separable gather used", tn, tnz,
-                 TABLE_MAX_NODES);
+        p->table = ALF_TABLE_OVER_CAP;
         return ALF_OK;
     }
     /* A node costs what a receiver costs: more nodes than receivers is more
      * work than gathering at the receivers themselves. */
     if (d->receiver_count > 0 && (double)tn * (double)tnz > (double)d->receiver_count) {
-        snprintf(why, whylen, "table of %ld x %ld nodes exceeds the %ld receivers: separable gather used", tn, tnz,
-                 d->receiver_count);
+        p->table = ALF_TABLE_DEARER;
         return ALF_OK;
     }
     a->tab = malloc(sizeof *a->tab * (size_t)tn * (size_t)tnz);
@@ -358,6 +357,6 @@ alf_result alf__build_table(alf_gather *g, axis *a, alf_axis_plan *p, const alf_
     }
     p->table_n = a->tn;
     p->table_nz = a->tnz;
-    snprintf(why, whylen, "table %d x %d (%.0f nodes per fringe of span/(lambda Z))", a->tn, a->tnz, ppp);
+    p->table = ALF_TABLE_BUILT;
     return ALF_OK;
 }
