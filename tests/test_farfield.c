@@ -145,7 +145,7 @@ static void auto_case(const char *name, setup s, double nf, double feature, doub
              p->x.fresnel_number, p->x.far_field_error, p->x.table_n, d3);
     snprintf(lab, sizeof lab, "1 %s: auto takes the far field", name);
     check_true(lab, p->x.far_field == 1 && p->x.table_nz == 1 && p->x.table_n > 0 && d3 == 0 &&
-                        strstr(p->reason, "far field: ") && strstr(p->reason, "1D table of"),
+                        p->x.far == ALF_FAR_TAKEN && p->x.far_why == ALF_FAR_WHY_NONE && !p->far_field_forced,
                msg);
     snprintf(lab, sizeof lab, "1 %s: vs Fresnel integrals / peak (tol %.0e)", name, tol);
     check_le(lab, e, tol);
@@ -230,7 +230,7 @@ static void test_beyond(void)
     check_report(e > 30 * tol, "3 forced far field at N_F 0.5: error / peak vs Fresnel", "%.3e > 30 tol = %.1e", e,
                  30 * tol);
     check_true("3 forced: plan flags far_field_beyond and says why",
-               p->x.far_field == 1 && p->far_field_beyond && strstr(p->reason, "BEYOND") &&
+               p->x.far_field == 1 && p->far_field_beyond && p->x.far == ALF_FAR_FORCED_BEYOND &&
                    p->x.far_field_error > fmax(tol, 1e-3),
                p->reason);
     alf_gather_destroy(g);
@@ -243,7 +243,8 @@ static void test_beyond(void)
     snprintf(msg, sizeof msg, "far_field %d, beyond %d, N_F %.3g, bound %.2g", p->x.far_field, p->far_field_beyond,
              p->x.fresnel_number, p->x.far_field_error);
     check_true("3 auto at N_F 0.5 declines the far field", p->x.far_field == 0 && !p->far_field_beyond &&
-                   strstr(p->reason, "near/intermediate zone: N_F=0.5"), msg);
+                   p->x.far == ALF_FAR_DECLINED && p->x.far_why == ALF_FAR_WHY_BOUND &&
+                   fabs(p->x.fresnel_number - 0.5) < 5e-4, msg);
     check_le("3 auto at N_F 0.5: error / peak vs Fresnel", e, tol);
     alf_gather_destroy(g);
 }
@@ -359,7 +360,7 @@ static void test_consistency(void)
         check_report(alf_gather_plan(f)->x.far_field == 1 && worst / pk <= b + tol, lab, "%.3e <= %.3e + %.0e",
                      worst / pk, b, tol);
         if (cases[k].lens_form >= 0) {
-            int lf = strstr(alf_gather_plan(f)->reason, "lens's aperture at 1/Z - 1/f") != NULL;
+            int lf = alf_gather_plan(f)->x.far_lens_form;
             snprintf(lab, sizeof lab, "5 %s at Z = %.3g f: the %s form", cases[k].name, s.Z0 / s.focal,
                      cases[k].lens_form ? "aperture's" : "chirp's");
             check_report(lf == cases[k].lens_form, lab, "N_F %.3g, bound %.3g", alf_gather_plan(f)->x.fresnel_number, b);
@@ -464,7 +465,7 @@ static void test_lens_focus(void)
                  p->x.samples);
         snprintf(lab, sizeof lab, "6a %s: auto takes it at Z = f", cases[k].name);
         check_true(lab, p->x.far_field == 1 && p->x.far_field_error == 0 && p->x.fresnel_number == 0 &&
-                            strstr(p->reason, "x far field: N_F 0 (the lens's aperture at 1/Z - 1/f)"),
+                            p->x.far == ALF_FAR_TAKEN && p->x.far_lens_form && p->x.far_closed_form,
                    msg);
         snprintf(lab, sizeof lab, "6a %s: vs separable (never) / peak", cases[k].name);
         check_le(lab, lens_err(g, ref, &s, s.focal, 0), tol);
@@ -480,7 +481,8 @@ static void test_lens_focus(void)
     d.receiver_count = 1;
     alf_gather *g = make(&d);
     check_true("6a one receiver: the table costs more, declined",
-               alf_gather_plan(g)->x.far_field == 0 && strstr(alf_gather_plan(g)->reason, "costs more than the 1 receivers"),
+               alf_gather_plan(g)->x.far_field == 0 && alf_gather_plan(g)->x.far == ALF_FAR_DECLINED &&
+                   alf_gather_plan(g)->x.far_why == ALF_FAR_WHY_DEARER && alf_gather_plan(g)->receiver_count == 1,
                alf_gather_plan(g)->reason);
     alf_gather_destroy(g);
 
@@ -542,8 +544,8 @@ static void test_lens_focus(void)
     check_report(e > 10 * tol && e <= p->x.far_field_error, lab, "%.3e > 10 tol = %.0e, <= bound %.3e", e, 10 * tol,
                  p->x.far_field_error);
     check_true("6c forced: far_field_beyond, and the plan says so",
-               p->x.far_field == 1 && p->far_field_beyond && strstr(p->reason, "BEYOND") &&
-                   strstr(p->reason, "lens's aperture"),
+               p->x.far_field == 1 && p->far_field_beyond && p->x.far == ALF_FAR_FORCED_BEYOND &&
+                   p->x.far_lens_form,
                "");
     alf_gather_destroy(g);
     od.far_field = 0;
@@ -552,8 +554,9 @@ static void test_lens_focus(void)
     char msg[200];
     snprintf(msg, sizeof msg, "far_field %d, beyond %d, N_F %.3g, bound %.3g", p->x.far_field, p->far_field_beyond,
              p->x.fresnel_number, p->x.far_field_error);
-    check_true("6c auto declines", p->x.far_field == 0 && !p->far_field_beyond &&
-                                       strstr(p->reason, "near/intermediate zone") && strstr(p->reason, "lens's aperture"),
+    check_true("6c auto declines", p->x.far_field == 0 && !p->far_field_beyond && p->x.far == ALF_FAR_DECLINED &&
+                                       (p->x.far_why == ALF_FAR_WHY_BOUND || p->x.far_why == ALF_FAR_WHY_BOUND_AT_PEAK) &&
+                                       p->x.far_lens_form,
                msg);
     double pk3 = 0, w3 = 0;
     for (int i = 0; i < NX; i++) {
@@ -641,7 +644,8 @@ static void test_closed_form(void)
         snprintf(msg, sizeof msg, "far_field %d, N_F %.3g, bound %.2g, %d nodes, %d samples", p->x.far_field,
                  p->x.fresnel_number, p->x.far_field_error, p->x.table_n, p->x.samples);
         snprintf(lab, sizeof lab, "7 %s: auto takes it, closed-form nodes", cases[k].name);
-        check_true(lab, p->x.far_field == 1 && strstr(p->reason, "x far field: ") && strstr(p->reason, "closed form)"), msg);
+        check_true(lab, p->x.far_field == 1 && p->x.far == ALF_FAR_TAKEN && !p->far_field_forced && p->x.far_closed_form,
+                   msg);
         /* the planner's own samples, as the table was filled before: the
          * midpoint rule sized to tol/2 at the receivers' probes, here at
          * Z = infinity (its nodes), within the planner's tol */
@@ -707,10 +711,178 @@ static void test_closed_form(void)
         snprintf(msg, sizeof msg, "x %d y %d, %d nodes, %d samples, N_F %.3g, bound %.2g", p->x.far_field,
                  p->y.far_field, p->x.table_n, p->x.samples, p->x.fresnel_number, p->x.far_field_error);
         snprintf(lab, sizeof lab, "7 fabric scene, receiver_count %ld: both axes far field", counts[c]);
-        check_true(lab, p->x.far_field && p->y.far_field && strstr(p->reason, "closed form)"), msg);
+        check_true(lab, p->x.far_field && p->y.far_field && p->x.far_closed_form && p->y.far_closed_form, msg);
         if (c == 0) printf("     fabric: %s\n", p->reason);
         alf_gather_destroy(g);
     }
+}
+
+/* ---------------------------------------- 8. the plan's decisions as data
+ *
+ * Each branch of the planner, read from the plan's fields (never its
+ * prose): the setups are the smallest that reach the branch, the expected
+ * decision follows from the rules in alf.h. */
+
+static alf_gather_desc desc2(alf_tx_desc x, alf_tx_desc y, alf_method m, double tol, double X, double Y, double Z0,
+                             double Z1)
+{
+    alf_gather_desc d = {0};
+    d.occ.u[0] = 1;
+    d.occ.v[1] = 1;
+    d.occ.x = x;
+    d.occ.y = y;
+    d.src.kind = ALF_SOURCE_PLANE;
+    d.src.dir[2] = 1;
+    d.lambda = 550 * NM;
+    d.method = m;
+    d.tol = tol;
+    d.receivers = (alf_box){{-X, -Y, Z0}, {X, Y, Z1}};
+    return d;
+}
+
+/* Creates the gather and checks the x axis's table and far field (and the
+ * y axis's table); returns the gather for further checks. */
+static alf_gather *decide(const char *name, const alf_gather_desc *d, alf_table_status tx, alf_table_status ty,
+                          alf_far_status fx, alf_far_why wx)
+{
+    alf_gather *g = make(d);
+    const alf_plan *p = alf_gather_plan(g);
+    char lab[160], msg[1400];
+    snprintf(lab, sizeof lab, "8 %s: table %d/%d, far %d why %d", name, (int)tx, (int)ty, (int)fx, (int)wx);
+    snprintf(msg, sizeof msg, "table %d/%d, far %d why %d; %s", (int)p->x.table, (int)p->y.table, (int)p->x.far,
+             (int)p->x.far_why, p->reason);
+    check_true(lab, p->x.table == tx && p->y.table == ty && p->x.far == fx && p->x.far_why == wx, msg);
+    return g;
+}
+
+static void test_decisions(void)
+{
+    printf("8 the plan's decisions as data\n");
+    const alf_tx_desc slit = {.kind = ALF_TX_SLITS, .width = 0.1 * MM}, open = {.kind = ALF_TX_OPEN};
+    const alf_tx_desc rect = {.kind = ALF_TX_SLITS, .width = 1 * MM}, lens = {.kind = ALF_TX_LENS, .width = 1 * MM, .focal = 0.1};
+    const alf_tx_desc young = {.kind = ALF_TX_SLITS, .width = 0.035 * MM, .count = 2, .separation = 0.2 * MM};
+    const alf_tx_desc pin = {.kind = ALF_TX_PINHOLES, .separation = 0.2 * MM};
+    char msg[256];
+
+    /* tables: built, open, the far field's instead, dearer, over the cap, not asked */
+    alf_gather_desc d = desc2(slit, slit, ALF_METHOD_TABLE, 1e-3, 1 * MM, 1 * MM, 0.01, 0.01);
+    alf_gather *g = decide("slit at N_F 0.45, table", &d, ALF_TABLE_BUILT, ALF_TABLE_BUILT, ALF_FAR_DECLINED,
+                           ALF_FAR_WHY_BOUND);
+    const alf_plan *p = alf_gather_plan(g);
+    check_true("8 a built table's nodes are those the planner sized",
+               p->x.table_n == p->x.table_need_n && p->x.table_nz == p->x.table_need_nz && p->x.table_nz == 1, "");
+    alf_gather_destroy(g);
+    d = desc2(slit, open, ALF_METHOD_TABLE, 1e-3, 30 * MM, 1 * MM, 2.0, 2.0);
+    g = decide("slit at N_F 0.002, table", &d, ALF_TABLE_FAR_FIELD, ALF_TABLE_OPEN, ALF_FAR_TAKEN, ALF_FAR_WHY_NONE);
+    p = alf_gather_plan(g);
+    snprintf(msg, sizeof msg, "y far %d why %d, x theta [%g, %g], %.0f nodes, table_n %d", (int)p->y.far,
+             (int)p->y.far_why, p->x.far_theta_lo, p->x.far_theta_hi, p->x.far_nodes, p->x.table_n);
+    check_true("8 its open y axis: no far field (no distributed part); x's range is the box's angles",
+               p->y.far == ALF_FAR_NOT_APPLICABLE && p->y.far_why == ALF_FAR_WHY_NO_DISTRIBUTED &&
+                   fabs(p->x.far_theta_lo + 0.015) < 1e-12 && fabs(p->x.far_theta_hi - 0.015) < 1e-12 &&
+                   p->x.far_nodes == p->x.table_n && p->x.far_closed_form,
+               msg);
+    alf_gather_destroy(g);
+    d.receiver_count = 1;
+    alf_gather_destroy(decide("the same for one receiver", &d, ALF_TABLE_DEARER, ALF_TABLE_OPEN, ALF_FAR_DECLINED,
+                              ALF_FAR_WHY_DEARER));
+    d = desc2(rect, rect, ALF_METHOD_TABLE, 1e-4, 2 * MM, 2 * MM, 0.05, 0.06);
+    g = decide("1 mm square, Z 50-60 mm, table", &d, ALF_TABLE_OVER_CAP, ALF_TABLE_OVER_CAP, ALF_FAR_DECLINED,
+               ALF_FAR_WHY_BOUND);
+    p = alf_gather_plan(g);
+    snprintf(msg, sizeof msg, "%ld x %ld", p->x.table_need_n, p->x.table_need_nz);
+    check_true("8 over the cap: the table it would have needed, > 4M nodes, none read",
+               (double)p->x.table_need_n * p->x.table_need_nz > 4.0 * 1024 * 1024 && p->x.table_n == 0, msg);
+    alf_gather_destroy(g);
+    d = desc2(pin, open, ALF_METHOD_TABLE, 1e-4, 5 * MM, 5 * MM, 1, 1);
+    alf_gather_destroy(decide("pinholes, table: point terms tabulate", &d, ALF_TABLE_BUILT, ALF_TABLE_OPEN,
+                              ALF_FAR_NOT_APPLICABLE, ALF_FAR_WHY_NO_DISTRIBUTED));
+
+    /* the far field ruled out, in the planner's order */
+    d = desc2(young, slit, ALF_METHOD_SEPARABLE, 1e-4, 20 * MM, 5 * MM, 1.0, 1.0);
+    alf_gather_destroy(decide("Young's, separable", &d, ALF_TABLE_NOT_ASKED, ALF_TABLE_NOT_ASKED, ALF_FAR_DECLINED,
+                              ALF_FAR_WHY_BOUND));
+    d.far_field = -1;
+    alf_gather_destroy(decide("Young's, far field off", &d, ALF_TABLE_NOT_ASKED, ALF_TABLE_NOT_ASKED,
+                              ALF_FAR_NOT_APPLICABLE, ALF_FAR_WHY_OFF));
+    d.far_field = 0;
+    d.levels = 3;
+    alf_gather_destroy(decide("Young's, 3 levels", &d, ALF_TABLE_NOT_ASKED, ALF_TABLE_NOT_ASKED,
+                              ALF_FAR_NOT_APPLICABLE, ALF_FAR_WHY_LEVELS));
+    d.levels = 0;
+    d.method = ALF_METHOD_BRUTE;
+    d.samples = 30;
+    g = decide("Young's, brute, 30 samples", &d, ALF_TABLE_NOT_ASKED, ALF_TABLE_NOT_ASKED, ALF_FAR_NOT_APPLICABLE,
+               ALF_FAR_WHY_BRUTE);
+    p = alf_gather_plan(g);
+    check_true("8 a forced count is said as such", p->samples_forced && !p->undersampled && p->x.samples == 30, "");
+    alf_gather_destroy(g);
+    d.method = ALF_METHOD_SEPARABLE;
+    d.samples = 0;
+    d.src = (alf_source){.kind = ALF_SOURCE_POINT, .pos = {0, 0, -0.5}};
+    d.far_field = 1;
+    g = decide("Young's, point source, forced", &d, ALF_TABLE_NOT_ASKED, ALF_TABLE_NOT_ASKED,
+               ALF_FAR_NOT_APPLICABLE, ALF_FAR_WHY_POINT_SOURCE);
+    p = alf_gather_plan(g);
+    snprintf(msg, sizeof msg, "N_F %g, bound %g", p->x.fresnel_number, p->x.far_field_error);
+    check_true("8 a point source: flagged, N_F set, no bound", p->point_source && p->far_field_forced &&
+                   p->x.fresnel_number > 0 && p->x.far_field_error == 0 && !p->samples_forced, msg);
+    alf_gather_destroy(g);
+    d.far_field = -1;
+    alf_gather_destroy(decide("Young's, point source, off", &d, ALF_TABLE_NOT_ASKED, ALF_TABLE_NOT_ASKED,
+                              ALF_FAR_NOT_APPLICABLE, ALF_FAR_WHY_OFF));
+
+    /* declined by its bound once the table shows the receivers' peak */
+    d = desc2(young, open, ALF_METHOD_SEPARABLE, 1e-3, 20 * MM, 1 * MM, 1, 1);
+    d.receivers.lo[0] = 15 * MM;
+    alf_gather_destroy(decide("Young's, receivers 15-20 mm off the beam", &d, ALF_TABLE_NOT_ASKED,
+                              ALF_TABLE_NOT_ASKED, ALF_FAR_DECLINED, ALF_FAR_WHY_BOUND_AT_PEAK));
+
+    /* declined by its cost: a lens's chirp kept in t (no closed form) at 50 m */
+    d = desc2(lens, open, ALF_METHOD_SEPARABLE, 0.1, 12000 * MM, 1 * MM, 50, 50);
+    g = decide("lens at 50 m, receivers +-12 m, count unknown", &d, ALF_TABLE_NOT_ASKED, ALF_TABLE_NOT_ASKED,
+               ALF_FAR_DECLINED, ALF_FAR_WHY_DEARER_UNCOUNTED);
+    p = alf_gather_plan(g);
+    snprintf(msg, sizeof msg, "%.0f nodes, closed %d, lens form %d", p->x.far_nodes, p->x.far_closed_form,
+             p->x.far_lens_form);
+    check_true("8 its nodes are sums, more than 8192", p->x.far_nodes > 8192 && !p->x.far_closed_form &&
+                   !p->x.far_lens_form, msg);
+    alf_gather_destroy(g);
+    d = desc2(lens, open, ALF_METHOD_TABLE, 0.1, 100 * MM, 1 * MM, 50, 50);
+    g = decide("lens at 50 m, receivers +-0.1 m, table", &d, ALF_TABLE_BUILT, ALF_TABLE_OPEN, ALF_FAR_DECLINED,
+               ALF_FAR_WHY_TABLE_CHEAPER);
+    p = alf_gather_plan(g);
+    snprintf(msg, sizeof msg, "%ld x %ld vs %.0f", p->x.table_need_n, p->x.table_need_nz, p->x.far_nodes);
+    check_true("8 the X x 1/Z table costs no more than P's", (double)p->x.table_need_n * p->x.table_need_nz <=
+                   p->x.far_nodes, msg);
+    alf_gather_destroy(g);
+    d = desc2(slit, open, ALF_METHOD_SEPARABLE, 1e-8, 6000 * MM, 1 * MM, 1, 1);
+    d.samples = 50;
+    d.far_field = 1;
+    g = decide("slit forced over +-6 rad at tol 1e-8", &d, ALF_TABLE_NOT_ASKED, ALF_TABLE_NOT_ASKED,
+               ALF_FAR_DECLINED, ALF_FAR_WHY_OVER_CAP);
+    p = alf_gather_plan(g);
+    snprintf(msg, sizeof msg, "%.0f nodes", p->x.far_nodes);
+    check_true("8 even forced, P's table keeps to the cap", p->x.far_nodes > 4.0 * 1024 * 1024 &&
+                   p->far_field_forced && p->undersampled && !p->x.far_field, msg);
+    alf_gather_destroy(g);
+
+    /* t not known to the planner: a borrowed sampled transformer */
+    double t[2 * 64] = {0};
+    for (int i = 11; i < 50; i++) t[2 * i] = 1.0;
+    alf_sampled_desc sd = {.t = t, .n = 64, .x0 = -32e-6, .dx = 1e-6, .theta_lo = -0.03, .theta_hi = 0.03};
+    alf_transformer *tx = NULL;
+    alf_error e;
+    alf_result r = alf_transformer_create_sampled(&sd, 550 * NM, &tx, &e);
+    check_true("8 sampled transformer made", r == ALF_OK, r ? e.msg : "");
+    if (r) return;
+    d = desc2(rect, open, ALF_METHOD_SEPARABLE, 1e-3, 20 * MM, 1 * MM, 1.0, 1.0);
+    d.tx = tx;
+    g = decide("sampled slit, borrowed", &d, ALF_TABLE_NOT_ASKED, ALF_TABLE_NOT_ASKED, ALF_FAR_DECLINED,
+               ALF_FAR_WHY_BOUND_UNKNOWN);
+    check_true("8 its bound is unknown: INFINITY", isinf(alf_gather_plan(g)->x.far_field_error), "");
+    alf_gather_destroy(g);
+    alf_transformer_destroy(tx);
 }
 
 int main(void)
@@ -723,5 +895,6 @@ int main(void)
     test_consistency();
     test_lens_focus();
     test_closed_form();
+    test_decisions();
     return check_summary("test_farfield");
 }
