@@ -145,14 +145,20 @@ typedef struct alf_source {
 
 /* ---------------------------------------------------------------- gather */
 
+/* How a gather evaluates. 0 is the planner's choice, so that a zeroed desc
+ * never runs the O(M^2) loop. */
 typedef enum alf_method {
-    ALF_METHOD_BRUTE = 0,   /* the paper's 2D loop over all occluder samples */
-    ALF_METHOD_SEPARABLE,   /* Ix(X, Z) Iy(Y, Z), each an O(M) sum */
-    ALF_METHOD_TABLE        /* Ix, Iy tabulated over the receivers' X, Y and Z */
+    ALF_METHOD_AUTO = 0,    /* the planner's choice: runs as TABLE, which already uses direct sums on an
+                               axis whose table is over the cap or dearer than its receivers, and the
+                               far field where that applies; alf_plan.method says TABLE */
+    ALF_METHOD_BRUTE,       /* the paper's 2D loop over all occluder samples, O(Mx My) a receiver */
+    ALF_METHOD_SEPARABLE,   /* Ix(X, Z) Iy(Y, Z), each an O(M) sum (or the far field's table) */
+    ALF_METHOD_TABLE        /* Ix, Iy tabulated over the receivers' X, Y and Z (or the far field's table) */
 } alf_method;
 
+/* "auto", "brute", "separable", "table"; "?" for a value out of range. */
 const char *alf_method_name(alf_method m);
-/* Parses "brute", "separable", "table"; returns -1 if unknown. */
+/* Parses "auto", "brute", "separable", "table"; returns -1 if unknown or NULL. */
 int alf_method_parse(const char *s);
 
 typedef struct alf_occluder {
@@ -180,7 +186,7 @@ typedef struct alf_gather_desc {
     alf_occluder occ;
     alf_source src;
     double lambda;          /* m */
-    alf_method method;
+    alf_method method;      /* 0 (ALF_METHOD_AUTO): the planner's */
     int samples;            /* per axis, forced; 0: the planner's choice */
     double tol;             /* target error relative to peak; 0: 1e-4 */
     alf_box receivers;      /* where irradiance will be asked for */
@@ -291,7 +297,8 @@ typedef struct alf_axis_plan {
 
 typedef struct alf_plan {
     alf_axis_plan x, y;
-    alf_method method;      /* the method the gather runs (desc.method) */
+    alf_method method;      /* the method the gather runs: desc.method, AUTO resolved to TABLE (never AUTO) */
+    alf_method requested;   /* desc.method as given (may be AUTO) */
     double tol;             /* the target used: desc.tol, or 1e-4 where that is 0 */
     int samples_forced;     /* 1: desc.samples fixed the counts (undersampled says whether below the
                                criterion); 0: the planner's, Nyquist x margin checked at probe receivers */

@@ -45,6 +45,7 @@ alf_result alf__positive(alf_error *err, const char *what, double v)
 const char *alf_method_name(alf_method m)
 {
     switch (m) {
+    case ALF_METHOD_AUTO: return "auto";
     case ALF_METHOD_BRUTE: return "brute";
     case ALF_METHOD_SEPARABLE: return "separable";
     case ALF_METHOD_TABLE: return "table";
@@ -55,6 +56,7 @@ const char *alf_method_name(alf_method m)
 int alf_method_parse(const char *s)
 {
     if (!s) return -1;
+    if (!strcmp(s, "auto")) return ALF_METHOD_AUTO;
     if (!strcmp(s, "brute")) return ALF_METHOD_BRUTE;
     if (!strcmp(s, "separable")) return ALF_METHOD_SEPARABLE;
     if (!strcmp(s, "table")) return ALF_METHOD_TABLE;

@@ -140,7 +140,7 @@ alf_result alf_effect_create(const alf_effect_desc *d, alf_effect **out, alf_err
     if (!out) return alf__fail(err, ALF_ERR_PARAM, "effect: out (alf_effect **) is NULL");
     *out = NULL;
     if (!d) return alf__fail(err, ALF_ERR_PARAM, "effect: desc is NULL");
-    if (d->method < ALF_METHOD_BRUTE || d->method > ALF_METHOD_TABLE)
+    if (d->method < ALF_METHOD_AUTO || d->method > ALF_METHOD_TABLE)
         return alf__fail(err, ALF_ERR_PARAM, "effect: desc.method = %d is unknown", (int)d->method);
     if (d->samples < 0)
         return alf__fail(err, ALF_ERR_PARAM, "effect: desc.samples = %d must be >= 0 (0: planner)", d->samples);

@@ -229,7 +229,7 @@ static alf_result check_desc(const alf_gather_desc *d, alf_error *err)
 {
     alf_result r;
     if ((r = alf__positive(err, "wavelength", d->lambda))) return r;
-    if (d->method < ALF_METHOD_BRUTE || d->method > ALF_METHOD_TABLE)
+    if (d->method < ALF_METHOD_AUTO || d->method > ALF_METHOD_TABLE)
         return alf__fail(err, ALF_ERR_PARAM, "gather method = %d is unknown", (int)d->method);
     if (d->samples < 0) return alf__fail(err, ALF_ERR_PARAM, "samples = %d must be >= 0 (0: planner)", d->samples);
     if (d->levels < 0 || d->levels > MAX_LEVELS)
@@ -365,13 +365,14 @@ alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_err
     alf_gather *g = calloc(1, sizeof *g);
     if (!g) return alf__fail(err, ALF_ERR_ALLOC, "gather: out of memory");
     g->lambda = d->lambda;
-    g->method = d->method;
+    g->method = d->method == ALF_METHOD_AUTO ? ALF_METHOD_TABLE : d->method;
     g->levels = d->levels > 1 ? d->levels : 1;
     g->lmul = 1;
     for (int l = 1; l < g->levels; l++) g->lmul *= 3;
     double tol = d->tol > 0.0 ? d->tol : DEFAULT_TOL;
     alf_plan *pl = &g->plan;
     pl->method = g->method;
+    pl->requested = d->method;
     pl->tol = tol;
     pl->samples_forced = d->samples > 0;
     pl->far_field_forced = d->far_field > 0;

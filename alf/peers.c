@@ -531,14 +531,14 @@ alf_result alf_peer_opd_create(const alf_peer_opd_desc *desc, alf_peer_opd **out
         return alf__fail(err, ALF_ERR_PARAM, "opd: light.kind = %d must be ALF_SOURCE_PLANE or ALF_SOURCE_POINT",
                     (int)L->kind);
     }
-    if (desc->method != ALF_METHOD_BRUTE && desc->method != ALF_METHOD_SEPARABLE &&
-        desc->method != ALF_METHOD_TABLE)
-        return alf__fail(err, ALF_ERR_PARAM, "opd: method = %d must be BRUTE, SEPARABLE or TABLE",
+    if (desc->method < ALF_METHOD_AUTO || desc->method > ALF_METHOD_TABLE)
+        return alf__fail(err, ALF_ERR_PARAM, "opd: method = %d must be AUTO, BRUTE, SEPARABLE or TABLE",
                     (int)desc->method);
+    alf_method method = desc->method == ALF_METHOD_AUTO ? ALF_METHOD_TABLE : desc->method;
     double tol = desc->tol == 0.0 ? 1e-4 : desc->tol;
     long long max_nodes = desc->max_nodes == 0 ? (1LL << 22) : desc->max_nodes;
     const alf_box *bx = &desc->receivers;
-    if (desc->method == ALF_METHOD_TABLE) {
+    if (method == ALF_METHOD_TABLE) {
         if (!(tol > 0.0 && tol < 1.0))
             return alf__fail(err, ALF_ERR_PARAM, "opd: tol = %g must be in (0, 1)", desc->tol);
         if (desc->max_nodes < 0)
@@ -557,7 +557,7 @@ alf_result alf_peer_opd_create(const alf_peer_opd_desc *desc, alf_peer_opd **out
 
     alf_peer_opd *o = calloc(1, sizeof *o);
     if (!o) return alf__fail(err, ALF_ERR_ALLOC, "opd: out of memory");
-    o->method = desc->method;
+    o->method = method;
     o->kind = L->kind;
     o->lambda = L->lambda;
     o->zs = L->kind == ALF_SOURCE_POINT ? L->zs : 0.0;
@@ -577,7 +577,7 @@ alf_result alf_peer_opd_create(const alf_peer_opd_desc *desc, alf_peer_opd **out
             a->s = -a->pos_src;
         }
     }
-    if (desc->method == ALF_METHOD_TABLE) {
+    if (method == ALF_METHOD_TABLE) {
         double zl = bx->lo[2], zh = bx->hi[2];
         for (int k = 0; k < 2; k++) {
             if (o->ax[k].open) continue;

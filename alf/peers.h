@@ -15,7 +15,8 @@
  * over an occluder's sample set (alf_peer_samples). Irradiance is relative to
  * the illumination at the occluder, as for the gather: with no occluder it is 1
  * for a plane wave and zs/(zs + Z) per axis for a point source. Three
- * evaluators, chosen by alf_peer_opd_desc.method (the alf_method of alf.h):
+ * evaluators, chosen by alf_peer_opd_desc.method (the alf_method of alf.h;
+ * ALF_METHOD_AUTO, 0, is TABLE, as for the gather):
  *   ALF_METHOD_BRUTE      |Sum_i Sum_j ...|^2 over all Mx*My sample pairs, one
  *                         complex exponential per pair: the cost the paper's
  *                         comparison implies;
@@ -125,7 +126,7 @@ typedef struct alf_peer_light {
 typedef struct alf_peer_opd_desc {
     const alf_peer_samples *x, *y;  /* borrowed, copied; NULL: no occluder along that axis */
     alf_peer_light light;
-    alf_method method;      /* BRUTE, SEPARABLE or TABLE */
+    alf_method method;      /* BRUTE, SEPARABLE or TABLE; 0 (AUTO): TABLE, which needs `receivers` */
     alf_box receivers;      /* TABLE: the box (occluder frame, Z > 0) to tabulate over */
     double tol;             /* TABLE: max interpolation error / peak of I = Ix Iy; 0: 1e-4 */
     int max_nodes;          /* TABLE: cap on nodes per axis table; 0: 1 << 22 */
@@ -171,7 +172,7 @@ double alf_peer_opd_axis_table(const alf_peer_opd *o, int axis, double X, double
 /* The paraxial field U along one axis (re, im), the formula above with all its
  * phases; dest = {0, 0} for Z <= 0. An open axis gives the unobstructed field. */
 void alf_peer_opd_field(const alf_peer_opd *o, int axis, double X, double Z, double dest[2]);
-/* ALF_METHOD_TABLE only (else ALF_ERR_UNSUPPORTED); axis 0 or 1. An open axis
+/* ALF_METHOD_TABLE (or AUTO) only (else ALF_ERR_UNSUPPORTED); axis 0 or 1. An open axis
  * reports n_theta = 0. */
 alf_result alf_peer_opd_table_info(const alf_peer_opd *o, int axis,
                                    alf_peer_table_info *info);

@@ -122,8 +122,10 @@ void alf__plan_reason(alf_plan *pl)
     pl->reason[0] = '\0';
     const alf_axis_plan *x = &pl->x, *y = &pl->y;
     double ptol = pl->tol > MODEL_TOL_FLOOR ? pl->tol : MODEL_TOL_FLOOR;
-    put(&w, "%s: x %d samples (Nyquist %d, fmax %.3g/m, %d intervals, %d point terms)", alf_method_name(pl->method),
-        x->samples, x->nyquist, x->fmax, x->intervals, x->points);
+    put(&w, "%s%s%s: x %d samples (Nyquist %d, fmax %.3g/m, %d intervals, %d point terms)",
+        alf_method_name(pl->requested), pl->requested != pl->method ? " as " : "",
+        pl->requested != pl->method ? alf_method_name(pl->method) : "", x->samples, x->nyquist, x->fmax, x->intervals,
+        x->points);
     table_prose(&w, pl, x);
     put(&w, "; y %d samples (Nyquist %d, fmax %.3g/m)", y->samples, y->nyquist, y->fmax);
     table_prose(&w, pl, y);

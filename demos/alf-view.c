@@ -618,8 +618,9 @@ static void view_key(view *v, SDL_Keycode k)
     case SDLK_MINUS: view_exposure(v, -1); break;
     case SDLK_EQUALS: view_exposure(v, 1); break;
     case SDLK_m: {
-        static const char *const names[] = {"brute", "separable (progressive)", "table"};
-        v->method = (alf_method)((v->method + 1) % 3);
+        static const char *const names[] = {"auto", "brute", "separable (progressive)", "table"};
+        v->method = v->method == ALF_METHOD_BRUTE ? ALF_METHOD_SEPARABLE : v->method == ALF_METHOD_SEPARABLE ? ALF_METHOD_TABLE
+                                                                                                         : ALF_METHOD_BRUTE;
         scene_state before = v->ss[v->cur];
         v->new_accum = 1;
         view_commit(v, &before, names[v->method]);
@@ -731,7 +732,7 @@ static int status_lines(const view *v, char lines[][STATUS_LEN], int max)
         snprintf(tone, sizeof tone, "log %.1f decades", s->render.log_range > 0 ? s->render.log_range : 4.0);
     else if (v->ss[v->cur].stops != 0) snprintf(tone, sizeof tone, "exposure %+.1f stops", v->ss[v->cur].stops);
     else snprintf(tone, sizeof tone, "exposure %s", s->render.exposure > 0 ? "scene" : "auto");
-    static const char *const mname[] = {"brute", "separable", "table"};
+    static const char *const mname[] = {"auto", "brute", "separable", "table"};
     snprintf(lines[n++], STATUS_LEN, "%s %dx%d  %s  %s  %s%s", scene_label(v), v->w, v->h, wl,
              mname[s->render.method], tone, v->paused && is_animated(s) ? "  PAUSED" : "");
     for (int k = 0; k < P_COUNT; k++) {

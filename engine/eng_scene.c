@@ -257,7 +257,7 @@ eng_result eng_scene_check(const eng_scene *s, eng_error *err)
     const eng_render_settings *rs = &s->render;
     if (rs->w < 1 || rs->w > ENG_MAX_DIM || rs->h < 1 || rs->h > ENG_MAX_DIM)
         return eng_fail(err, ENG_ERR_PARAM, "%s: resolution %dx%d is outside 1..%d", n, rs->w, rs->h, ENG_MAX_DIM);
-    if (rs->method < ALF_METHOD_BRUTE || rs->method > ALF_METHOD_TABLE)
+    if (rs->method < ALF_METHOD_AUTO || rs->method > ALF_METHOD_TABLE)
         return eng_fail(err, ENG_ERR_PARAM, "%s: gather method %d is unknown", n, (int)rs->method);
     if (rs->samples < 0) return eng_fail(err, ENG_ERR_PARAM, "%s: samples = %d must be >= 0 (0: auto)", n, rs->samples);
     if (!isfinite(rs->tol) || rs->tol < 0 || rs->tol >= 1)

@@ -839,7 +839,7 @@ static eng_result parse_shading(const sf *f, const json_t *v, const char *path, 
     return ENG_OK;
 }
 
-static const char *const method_names[] = { "brute", "separable", "table", NULL };
+static const char *const method_names[] = { "auto", "brute", "separable", "table", NULL }; /* index = alf_method */
 static const char *const tone_names[] = { "exposure", "log", NULL };
 
 /* The built-ins' render defaults: a section replaces them all. */

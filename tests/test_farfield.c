@@ -867,6 +867,27 @@ static void test_decisions(void)
                    p->far_field_forced && p->undersampled && !p->x.far_field, msg);
     alf_gather_destroy(g);
 
+    /* AUTO, the zero method: runs as TABLE, to the bit */
+    check_true("8 method names: auto parses and prints",
+               alf_method_parse("auto") == ALF_METHOD_AUTO && ALF_METHOD_AUTO == 0 &&
+                   !strcmp(alf_method_name(ALF_METHOD_AUTO), "auto") && alf_method_parse("fast") == -1 &&
+                   alf_method_parse(NULL) == -1,
+               "");
+    d = desc2(slit, slit, ALF_METHOD_TABLE, 1e-3, 1 * MM, 1 * MM, 0.01, 0.01);
+    alf_gather *gt = make(&d);
+    d.method = ALF_METHOD_AUTO;
+    g = decide("slit at N_F 0.45, auto", &d, ALF_TABLE_BUILT, ALF_TABLE_BUILT, ALF_FAR_DECLINED, ALF_FAR_WHY_BOUND);
+    p = alf_gather_plan(g);
+    int same = p->method == ALF_METHOD_TABLE && p->requested == ALF_METHOD_AUTO &&
+               alf_gather_plan(gt)->requested == ALF_METHOD_TABLE && p->x.table_n == alf_gather_plan(gt)->x.table_n;
+    for (int i = 0; same && i <= 200; i++) {
+        double X = -1 * MM + 2 * MM * i / 200;
+        same = alf_gather_irradiance_local(g, X, 0.7 * X, 0.01) == alf_gather_irradiance_local(gt, X, 0.7 * X, 0.01);
+    }
+    check_true("8 auto: the plan says TABLE, the gather is the table's to the bit (201 receivers)", same, p->reason);
+    alf_gather_destroy(g);
+    alf_gather_destroy(gt);
+
     /* t not known to the planner: a borrowed sampled transformer */
     double t[2 * 64] = {0};
     for (int i = 11; i < 50; i++) t[2 * i] = 1.0;

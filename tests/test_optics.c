@@ -190,7 +190,7 @@ static void test_normalisation(void)
     set_box(&d, -0.1, 0.1, -0.1, 0.1, 0.01, 10.0);
     double worst = 0;
     for (int m = 0; m < 3; m++) {
-        d.method = (alf_method)m;
+        d.method = (alf_method)(ALF_METHOD_BRUTE + m);
         alf_gather *g = make(&d);
         for (int i = 0; i < 4; i++) worst = fmax(worst, fabs(alf_gather_irradiance_local(g, pts[i][0], pts[i][1], pts[i][2]) - 1));
         alf_gather_destroy(g);
@@ -202,7 +202,7 @@ static void test_normalisation(void)
     d.src.pos[2] = -0.5;
     worst = 0;
     for (int m = 0; m < 3; m++) {
-        d.method = (alf_method)m;
+        d.method = (alf_method)(ALF_METHOD_BRUTE + m);
         alf_gather *g = make(&d);
         for (int i = 0; i < 4; i++) {
             double want = pow(0.5 / (0.5 + pts[i][2]), 2);
@@ -325,7 +325,7 @@ static void test_methods(void)
     d.far_field = -1;
     alf_gather *g[3];
     for (int m = 0; m < 3; m++) {
-        d.method = (alf_method)m;
+        d.method = (alf_method)(ALF_METHOD_BRUTE + m);
         g[m] = make(&d);
     }
     double bs = 0, ts = 0, peak = 0;

@@ -584,6 +584,20 @@ static void test_table(void)
     double X = 2e-3, Y = 0.1e-3, Z = 0.02;
     check_true("table outside its box falls back to the direct sum",
                alf_peer_opd_irradiance(t, X, Y, Z) == alf_peer_opd_irradiance(p, X, Y, Z), "X 2 mm, Z 20 mm");
+    /* A desc left at 0 for its method is AUTO: the as_table table, not the brute sum. */
+    alf_peer_opd_desc ad = {.x = s, .y = s, .light = {.lambda = lam}, .receivers = plane};
+    alf_peer_opd *a = NULL;
+    alf_peer_table_info ai;
+    alf_error ae;
+    alf_result ar = alf_peer_opd_create(&ad, &a, &ae);
+    int as_table = ar == ALF_OK && alf_peer_opd_table_info(a, 0, &ai) == ALF_OK && ai.n_theta == info.n_theta &&
+               ai.n_u == info.n_u;
+    for (int i = 0; as_table && i <= 100; i++) {
+        double Xi = -0.6e-3 + 1.2e-3 * i / 100;
+        as_table = alf_peer_opd_irradiance(a, Xi, 0.3 * Xi, 0.01) == alf_peer_opd_irradiance(t, Xi, 0.3 * Xi, 0.01);
+    }
+    check_true("method 0 (AUTO) is the table, bit for bit over 101 receivers", as_table, ar ? ae.msg : "");
+    alf_peer_opd_destroy(a);
     alf_peer_opd_destroy(t);
 
     /* A box over Z = 20..30 mm, point source 0.5 m: a 2D table per axis.
