@@ -17,7 +17,7 @@
  * An alf_gather binds an occluder, a source, a wavelength, a method and the
  * receivers' bounding box. At creation the sampling planner chooses samples
  * per axis (and table sizes for ALF_METHOD_TABLE) from that box; the choice
- * and its reasons are readable with alf_gather_plan(). Evaluation is then
+ * and its reasons are readable with alf_gather_get_plan(). Evaluation is then
  * read-only and thread-safe: call alf_gather_irradiance() from any number of
  * threads on the same gather.
  *
@@ -126,7 +126,7 @@ alf_tx_kind alf_transformer_kind(const alf_transformer *t);
 int alf_transformer_support(const alf_transformer *t, const alf_interval **iv);
 int alf_transformer_points(const alf_transformer *t, const alf_point_term **pt);
 /* Fills info for ALF_TX_SAMPLED; returns ALF_ERR_PARAM for other kinds. */
-alf_result alf_transformer_table_info(const alf_transformer *t, alf_table_info *info);
+alf_result alf_transformer_get_table_info(const alf_transformer *t, alf_table_info *info);
 /* Upper bound of the local frequency (cycles per metre) along x of
  * T(x, theta(x)) where |theta| <= theta_max and dtheta/dx = slope. */
 double alf_transformer_local_freq(const alf_transformer *t, double theta_max, double slope);
@@ -321,7 +321,7 @@ typedef struct alf_gather alf_gather;
 
 alf_result alf_gather_create(const alf_gather_desc *desc, alf_gather **out, alf_error *err);
 void alf_gather_destroy(alf_gather *g);
-const alf_plan *alf_gather_plan(const alf_gather *g);
+const alf_plan *alf_gather_get_plan(const alf_gather *g);
 
 /* Irradiance at a point in the occluder frame; 0 for Z <= 0. Thread-safe. */
 double alf_gather_irradiance_local(const alf_gather *g, double X, double Y, double Z);

@@ -381,7 +381,7 @@ void alf_effect_query_info(const alf_effect *e, alf_effect_info *dest)
     dest->plan_lit = e->plan_lit;
     dest->kept = e->kept;
     dest->box = e->box;
-    if (e->g[0]) dest->plan = *alf_gather_plan(e->g[0]);
+    if (e->g[0]) dest->plan = *alf_gather_get_plan(e->g[0]);
 }
 
 int alf_effect_nwavelengths(const alf_effect *e) { return e ? e->spec.n : 0; }

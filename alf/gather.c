@@ -183,7 +183,7 @@ alf_result alf_gather_eval_local(const alf_gather *g, double X, double Y, double
     return ALF_OK;
 }
 
-const alf_plan *alf_gather_plan(const alf_gather *g) { return &g->plan; }
+const alf_plan *alf_gather_get_plan(const alf_gather *g) { return &g->plan; }
 
 void alf_gather_destroy(alf_gather *g)
 {

@@ -690,7 +690,7 @@ void alf_peer_opd_field(const alf_peer_opd *o, int axis, double X, double Z, dou
     dest[1] = cimag(U);
 }
 
-alf_result alf_peer_opd_table_info(const alf_peer_opd *o, int axis, alf_peer_table_info *info)
+alf_result alf_peer_opd_get_table_info(const alf_peer_opd *o, int axis, alf_peer_table_info *info)
 {
     if (!o || !info || (axis != 0 && axis != 1)) return ALF_ERR_PARAM;
     if (o->method != ALF_METHOD_TABLE) return ALF_ERR_UNSUPPORTED;

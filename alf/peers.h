@@ -174,8 +174,7 @@ double alf_peer_opd_axis_table(const alf_peer_opd *o, int axis, double X, double
 void alf_peer_opd_field(const alf_peer_opd *o, int axis, double X, double Z, double dest[2]);
 /* ALF_METHOD_TABLE (or AUTO) only (else ALF_ERR_UNSUPPORTED); axis 0 or 1. An open axis
  * reports n_theta = 0. */
-alf_result alf_peer_opd_table_info(const alf_peer_opd *o, int axis,
-                                   alf_peer_table_info *info);
+alf_result alf_peer_opd_get_table_info(const alf_peer_opd *o, int axis, alf_peer_table_info *info);
 
 /* ----------------------------------------------------------------- ASM */
 

@@ -49,7 +49,7 @@ double alf_transformer_feature(const alf_transformer *t)
     return 0.0;
 }
 
-alf_result alf_transformer_table_info(const alf_transformer *t, alf_table_info *info)
+alf_result alf_transformer_get_table_info(const alf_transformer *t, alf_table_info *info)
 {
     if (t->kind != ALF_TX_SAMPLED) return ALF_ERR_PARAM;
     *info = t->info;

@@ -723,7 +723,7 @@ static int run_cfg(const bench_scene *s, cfg *c, double *I)
             }
         }
         if (first) {
-            const alf_plan *pl = alf_gather_plan(g);
+            const alf_plan *pl = alf_gather_get_plan(g);
             c->sx = pl->x.samples, c->sy = pl->y.samples;
             c->nodes = (long)pl->x.table_n * (pl->x.table_nz > 0 ? pl->x.table_nz : 1) +
                        (long)pl->y.table_n * (pl->y.table_nz > 0 ? pl->y.table_nz : 1);
@@ -768,7 +768,7 @@ static int run_cfg(const bench_scene *s, cfg *c, double *I)
             alf_peer_table_info ti;
             c->nodes = 0;
             for (int k = 0; k < 2; k++)
-                if (!alf_peer_opd_table_info(o, k, &ti)) c->nodes += (long)ti.n_theta * (ti.n_u > 0 ? ti.n_u : 1);
+                if (!alf_peer_opd_get_table_info(o, k, &ti)) c->nodes += (long)ti.n_theta * (ti.n_u > 0 ? ti.n_u : 1);
         }
         alf_peer_opd_destroy(o);
     } else { /* ASM, planar scenes */
@@ -1208,7 +1208,7 @@ static void stability_angle(void)
     int M0 = 200;
     double peak0 = s.peak;
     if (!alf_gather_create(&gd, &g, &e)) {
-        M0 = alf_gather_plan(g)->x.samples;
+        M0 = alf_gather_get_plan(g)->x.samples;
         alf_gather_destroy(g);
     }
     say("  fixed cost: M = %d per axis (the planner's on axis, tol 1e-4)\n", M0);
@@ -1762,7 +1762,7 @@ static double wavy_cached_ms(int w, double *err_out, double *gbuf_ms, char *why,
         }
         eng_gbuffer_destroy(gb);
     }
-    snprintf(why, wl, "table built once over 16 frames' receivers in %.0f ms; %s", tbuild, alf_gather_plan(g)->reason);
+    snprintf(why, wl, "table built once over 16 frames' receivers in %.0f ms; %s", tbuild, alf_gather_get_plan(g)->reason);
     alf_gather_destroy(g);
     free(irr);
     *err_out = err;

@@ -198,7 +198,7 @@ int main(int argc, char **argv)
         free(pts);
         return 2;
     }
-    const alf_plan *plan = alf_gather_plan(g);
+    const alf_plan *plan = alf_gather_get_plan(g);
     if (explain) fprintf(stderr, "alf-probe: %s\n", plan->reason);
     if (plan->undersampled)
         fprintf(stderr, "alf-probe: warning: --samples %d is below the sampling criterion (%d, %d per axis): expect aliasing\n",

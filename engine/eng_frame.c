@@ -423,7 +423,7 @@ static eng_result edge_row(const eng_scene *s, double lam, struct eng_frame_cach
     alf_gather *g;
     alf_error ae;
     if (cached_gather(cache, &d, &g, &ae)) return eng_fail(err, ENG_ERR_PARAM, "%s: %s", s->name, ae.msg);
-    if (plan) *plan = *alf_gather_plan(g);
+    if (plan) *plan = *alf_gather_get_plan(g);
     double *cum = malloc(sizeof *cum * (size_t)n), *lsf = malloc(sizeof *lsf * (size_t)n);
     if (!cum || !lsf) {
         free(cum), free(lsf);
@@ -531,7 +531,7 @@ static eng_result fabric(const eng_scene *s, const eng_gbuffer *gb, eng_frame *f
             free(fx), free(fy);
             return eng_fail(err, ENG_ERR_PARAM, "%s: %s", s->name, ae.msg);
         }
-        if (l == 0) f->plan = *alf_gather_plan(g);
+        if (l == 0) f->plan = *alf_gather_get_plan(g);
         for (int L = 0; L < nL; L++) {
             double dl[3], ox, oy;
             for (int k = 0; k < 3; k++) dl[k] = s->lights[L].pos[k] - s->camera.eye[k];
@@ -614,7 +614,7 @@ static double filtered(const alf_gather *g, const optics *o, double lambda, cons
                        double point, int n[2], double *fringe_px)
 {
     *fringe_px = INFINITY;
-    const alf_plan *pl = alf_gather_plan(g);
+    const alf_plan *pl = alf_gather_get_plan(g);
     for (int c = 0; c < 2; c++) {
         /* with a table a point costs O(1); without, a whole gather: then a
          * few points only, which still take the edge off the aliasing */
@@ -891,7 +891,7 @@ eng_result eng_frame_render(const eng_scene *s, eng_frame *f, eng_error *err)
         if (s->has_occluder && (r = optics_make(s, gp.gb, (const eng_mesh *const *)gp.meshes, gp.nm, s->render.method,
                                                 s->render.levels, f->cache, &o, err)))
             goto done;
-        if (o.nl > 0) f->plan = *alf_gather_plan(o.g[0]);
+        if (o.nl > 0) f->plan = *alf_gather_get_plan(o.g[0]);
         shade_surface(s, gp.gb, &o, NULL, f);
     }
     if (r) goto done;
@@ -1181,7 +1181,7 @@ eng_result eng_accum_step(eng_accum *a, const eng_scene *s, long budget, int tem
             }
     }
     a->cur = 1 - a->cur;
-    if (o->nl > 0) f->plan = *alf_gather_plan(o->g[0]);
+    if (o->nl > 0) f->plan = *alf_gather_get_plan(o->g[0]);
     shade_surface(s, gp.gb, o, a->lit, f);
     resolve(s, f);
     gpass_free(&gp);

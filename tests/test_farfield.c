@@ -136,7 +136,7 @@ static void auto_case(const char *name, setup s, double nf, double feature, doub
     s = at_fresnel(s, nf, feature, lobes);
     alf_gather_desc d = desc_of(&s, ALF_METHOD_SEPARABLE, tol, 0);
     alf_gather *g = make(&d);
-    const alf_plan *p = alf_gather_plan(g);
+    const alf_plan *p = alf_gather_get_plan(g);
     double e = err_vs_ref(g, &s, s.Z0, 0);
     /* alf_gather_irradiance_local goes through it too (y is open: Iy = 1) */
     double X = 0.3 * s.X0 + 0.7 * s.X1, d3 = fabs(alf_gather_irradiance_local(g, X, 0, s.Z0) - alf_gather_axis(g, 0, X, s.Z0));
@@ -169,7 +169,7 @@ static void test_auto(void)
     s.Z1 = 3 * s.Z0;
     alf_gather_desc d = desc_of(&s, ALF_METHOD_TABLE, 1e-4, 0);
     alf_gather *g = make(&d);
-    const alf_plan *p = alf_gather_plan(g);
+    const alf_plan *p = alf_gather_get_plan(g);
     double worst = 0;
     for (int k = 0; k < 5; k++) {
         double Z = s.Z0 + (s.Z1 - s.Z0) * k / 4;
@@ -203,7 +203,7 @@ static void test_bound(void)
             setup s = at_fresnel(cases[c].s, nfs[k], cases[c].feature, cases[c].lobes);
             alf_gather_desc d = desc_of(&s, ALF_METHOD_SEPARABLE, cases[c].tol, 1);
             alf_gather *g = make(&d);
-            const alf_plan *p = alf_gather_plan(g);
+            const alf_plan *p = alf_gather_get_plan(g);
             double e = err_vs_ref(g, &s, s.Z0, 1), b = p->x.far_field_error;
             char lab[128];
             snprintf(lab, sizeof lab, "2 %s N_F %.2g: measured <= bound (ratio %.2f)", cases[c].name,
@@ -224,7 +224,7 @@ static void test_beyond(void)
     double tol = 1e-3;
     alf_gather_desc d = desc_of(&s, ALF_METHOD_SEPARABLE, tol, 1);
     alf_gather *g = make(&d);
-    const alf_plan *p = alf_gather_plan(g);
+    const alf_plan *p = alf_gather_get_plan(g);
     double e = err_vs_ref(g, &s, s.Z0, 0);
     printf("     forced: %s\n", p->reason);
     check_report(e > 30 * tol, "3 forced far field at N_F 0.5: error / peak vs Fresnel", "%.3e > 30 tol = %.1e", e,
@@ -237,7 +237,7 @@ static void test_beyond(void)
 
     d.far_field = 0;
     g = make(&d);
-    p = alf_gather_plan(g);
+    p = alf_gather_get_plan(g);
     e = err_vs_ref(g, &s, s.Z0, 0);
     char msg[160];
     snprintf(msg, sizeof msg, "far_field %d, beyond %d, N_F %.3g, bound %.2g", p->x.far_field, p->far_field_beyond,
@@ -282,7 +282,7 @@ static void test_never(void)
             }
             g[f + 1] = make(&d);
         }
-        const alf_plan *pa = alf_gather_plan(g[1]), *pf = alf_gather_plan(g[2]);
+        const alf_plan *pa = alf_gather_get_plan(g[1]), *pf = alf_gather_get_plan(g[2]);
         char lab[128], msg[160];
         snprintf(lab, sizeof lab, "4 %s: neither auto nor forced takes it", cases[c].name);
         snprintf(msg, sizeof msg, "auto %d, forced %d, N_F %.3g", pa->x.far_field, pf->x.far_field, pa->x.fresnel_number);
@@ -298,7 +298,7 @@ static void test_never(void)
     d.far_field = -1;
     alf_gather *b = make(&d);
     check_true("4 Young N_F 0.05: auto declines, equals never bit for bit",
-               alf_gather_plan(a)->x.far_field == 0 && same_bits(a, b, &n, 0), alf_gather_plan(a)->reason);
+               alf_gather_get_plan(a)->x.far_field == 0 && same_bits(a, b, &n, 0), alf_gather_get_plan(a)->reason);
     alf_gather_destroy(a);
     alf_gather_destroy(b);
     /* a borrowed transformer: t unknown here, so no bound and no auto */
@@ -312,10 +312,10 @@ static void test_never(void)
     d.tx = t;
     a = make(&d);
     char msg[160];
-    snprintf(msg, sizeof msg, "far_field %d, bound %g", alf_gather_plan(a)->x.far_field,
-             alf_gather_plan(a)->x.far_field_error);
+    snprintf(msg, sizeof msg, "far_field %d, bound %g", alf_gather_get_plan(a)->x.far_field,
+             alf_gather_get_plan(a)->x.far_field_error);
     check_true("4 borrowed transformer: bound unknown, auto declines",
-               alf_gather_plan(a)->x.far_field == 0 && isinf(alf_gather_plan(a)->x.far_field_error), msg);
+               alf_gather_get_plan(a)->x.far_field == 0 && isinf(alf_gather_get_plan(a)->x.far_field_error), msg);
     alf_gather_destroy(a);
     alf_transformer_destroy(t);
 }
@@ -353,17 +353,17 @@ static void test_consistency(void)
             worst = fmax(worst, fabs(a - alf_gather_axis(n, 0, X, s.Z0)));
             pk = fmax(pk, a);
         }
-        double b = alf_gather_plan(f)->x.far_field_error;
+        double b = alf_gather_get_plan(f)->x.far_field_error;
         char lab[128];
         snprintf(lab, sizeof lab, "5 %s N_F %.0e: |far - separable| / peak <= bound + tol", cases[k].name,
                  cases[k].nf);
-        check_report(alf_gather_plan(f)->x.far_field == 1 && worst / pk <= b + tol, lab, "%.3e <= %.3e + %.0e",
+        check_report(alf_gather_get_plan(f)->x.far_field == 1 && worst / pk <= b + tol, lab, "%.3e <= %.3e + %.0e",
                      worst / pk, b, tol);
         if (cases[k].lens_form >= 0) {
-            int lf = alf_gather_plan(f)->x.far_lens_form;
+            int lf = alf_gather_get_plan(f)->x.far_lens_form;
             snprintf(lab, sizeof lab, "5 %s at Z = %.3g f: the %s form", cases[k].name, s.Z0 / s.focal,
                      cases[k].lens_form ? "aperture's" : "chirp's");
-            check_report(lf == cases[k].lens_form, lab, "N_F %.3g, bound %.3g", alf_gather_plan(f)->x.fresnel_number, b);
+            check_report(lf == cases[k].lens_form, lab, "N_F %.3g, bound %.3g", alf_gather_get_plan(f)->x.fresnel_number, b);
         }
         alf_gather_destroy(f);
         alf_gather_destroy(n);
@@ -457,7 +457,7 @@ static void test_lens_focus(void)
         d.method = ALF_METHOD_SEPARABLE;
         d.far_field = -1;
         alf_gather *ref = make(&d);
-        const alf_plan *p = alf_gather_plan(g);
+        const alf_plan *p = alf_gather_get_plan(g);
         char lab[128], msg[512];
         if (k == 0) printf("     at focus: %s\n", p->reason);
         snprintf(msg, sizeof msg, "far_field %d, N_F %.3g, bound %.3g, %d nodes, receiver_count %ld (%d samples)",
@@ -481,9 +481,9 @@ static void test_lens_focus(void)
     d.receiver_count = 1;
     alf_gather *g = make(&d);
     check_true("6a one receiver: the table costs more, declined",
-               alf_gather_plan(g)->x.far_field == 0 && alf_gather_plan(g)->x.far == ALF_FAR_DECLINED &&
-                   alf_gather_plan(g)->x.far_why == ALF_FAR_WHY_DEARER && alf_gather_plan(g)->receiver_count == 1,
-               alf_gather_plan(g)->reason);
+               alf_gather_get_plan(g)->x.far_field == 0 && alf_gather_get_plan(g)->x.far == ALF_FAR_DECLINED &&
+                   alf_gather_get_plan(g)->x.far_why == ALF_FAR_WHY_DEARER && alf_gather_get_plan(g)->receiver_count == 1,
+               alf_gather_get_plan(g)->reason);
     alf_gather_destroy(g);
 
     /* (b) slightly off focus, bound ~ tol/10: before, beyond, and a Z range
@@ -501,7 +501,7 @@ static void test_lens_focus(void)
         alf_gather_desc od = desc_of(&o, ALF_METHOD_SEPARABLE, tol, 0);
         od.receiver_count = n;
         g = make(&od);
-        const alf_plan *p = alf_gather_plan(g);
+        const alf_plan *p = alf_gather_get_plan(g);
         double b = p->x.far_field_error, e = 0, eF = 0;
         int planes = o.Z1 > o.Z0 ? 5 : 1;
         for (int i = 0; i < planes; i++) {
@@ -536,7 +536,7 @@ static void test_lens_focus(void)
     alf_gather_desc od = desc_of(&o, ALF_METHOD_SEPARABLE, tol, 1);
     od.receiver_count = n;
     g = make(&od);
-    const alf_plan *p = alf_gather_plan(g);
+    const alf_plan *p = alf_gather_get_plan(g);
     double e = lens_err(g, NULL, &o, o.Z0, 0);
     printf("     forced off focus: %s\n", p->reason);
     char lab[128];
@@ -550,7 +550,7 @@ static void test_lens_focus(void)
     alf_gather_destroy(g);
     od.far_field = 0;
     g = make(&od);
-    p = alf_gather_plan(g);
+    p = alf_gather_get_plan(g);
     char msg[200];
     snprintf(msg, sizeof msg, "far_field %d, beyond %d, N_F %.3g, bound %.3g", p->x.far_field, p->far_field_beyond,
              p->x.fresnel_number, p->x.far_field_error);
@@ -638,7 +638,7 @@ static void test_closed_form(void)
         setup s = at_fresnel(cases[k].s, cases[k].nf, cases[k].feature, cases[k].lobes);
         alf_gather_desc d = desc_of(&s, ALF_METHOD_SEPARABLE, tol, 0);
         alf_gather *f = make(&d);
-        const alf_plan *p = alf_gather_plan(f);
+        const alf_plan *p = alf_gather_get_plan(f);
         char lab[160], msg[256];
         int checked;
         snprintf(msg, sizeof msg, "far_field %d, N_F %.3g, bound %.2g, %d nodes, %d samples", p->x.far_field,
@@ -706,7 +706,7 @@ static void test_closed_form(void)
         d.receivers.lo[1] = fs.X0, d.receivers.hi[1] = fs.X1;
         d.receiver_count = counts[c];
         alf_gather *g = make(&d);
-        const alf_plan *p = alf_gather_plan(g);
+        const alf_plan *p = alf_gather_get_plan(g);
         char lab[128], msg[256];
         snprintf(msg, sizeof msg, "x %d y %d, %d nodes, %d samples, N_F %.3g, bound %.2g", p->x.far_field,
                  p->y.far_field, p->x.table_n, p->x.samples, p->x.fresnel_number, p->x.far_field_error);
@@ -746,7 +746,7 @@ static alf_gather *decide(const char *name, const alf_gather_desc *d, alf_table_
                           alf_far_status fx, alf_far_why wx)
 {
     alf_gather *g = make(d);
-    const alf_plan *p = alf_gather_plan(g);
+    const alf_plan *p = alf_gather_get_plan(g);
     char lab[160], msg[1400];
     snprintf(lab, sizeof lab, "8 %s: table %d/%d, far %d why %d", name, (int)tx, (int)ty, (int)fx, (int)wx);
     snprintf(msg, sizeof msg, "table %d/%d, far %d why %d; %s", (int)p->x.table, (int)p->y.table, (int)p->x.far,
@@ -768,13 +768,13 @@ static void test_decisions(void)
     alf_gather_desc d = desc2(slit, slit, ALF_METHOD_TABLE, 1e-3, 1 * MM, 1 * MM, 0.01, 0.01);
     alf_gather *g = decide("slit at N_F 0.45, table", &d, ALF_TABLE_BUILT, ALF_TABLE_BUILT, ALF_FAR_DECLINED,
                            ALF_FAR_WHY_BOUND);
-    const alf_plan *p = alf_gather_plan(g);
+    const alf_plan *p = alf_gather_get_plan(g);
     check_true("8 a built table's nodes are those the planner sized",
                p->x.table_n == p->x.table_need_n && p->x.table_nz == p->x.table_need_nz && p->x.table_nz == 1, "");
     alf_gather_destroy(g);
     d = desc2(slit, open, ALF_METHOD_TABLE, 1e-3, 30 * MM, 1 * MM, 2.0, 2.0);
     g = decide("slit at N_F 0.002, table", &d, ALF_TABLE_FAR_FIELD, ALF_TABLE_OPEN, ALF_FAR_TAKEN, ALF_FAR_WHY_NONE);
-    p = alf_gather_plan(g);
+    p = alf_gather_get_plan(g);
     snprintf(msg, sizeof msg, "y far %d why %d, x theta [%g, %g], %.0f nodes, table_n %d", (int)p->y.far,
              (int)p->y.far_why, p->x.far_theta_lo, p->x.far_theta_hi, p->x.far_nodes, p->x.table_n);
     check_true("8 its open y axis: no far field (no distributed part); x's range is the box's angles",
@@ -789,7 +789,7 @@ static void test_decisions(void)
     d = desc2(rect, rect, ALF_METHOD_TABLE, 1e-4, 2 * MM, 2 * MM, 0.05, 0.06);
     g = decide("1 mm square, Z 50-60 mm, table", &d, ALF_TABLE_OVER_CAP, ALF_TABLE_OVER_CAP, ALF_FAR_DECLINED,
                ALF_FAR_WHY_BOUND);
-    p = alf_gather_plan(g);
+    p = alf_gather_get_plan(g);
     snprintf(msg, sizeof msg, "%ld x %ld", p->x.table_need_n, p->x.table_need_nz);
     check_true("8 over the cap: the table it would have needed, > 4M nodes, none read",
                (double)p->x.table_need_n * p->x.table_need_nz > 4.0 * 1024 * 1024 && p->x.table_n == 0, msg);
@@ -814,7 +814,7 @@ static void test_decisions(void)
     d.samples = 30;
     g = decide("Young's, brute, 30 samples", &d, ALF_TABLE_NOT_ASKED, ALF_TABLE_NOT_ASKED, ALF_FAR_NOT_APPLICABLE,
                ALF_FAR_WHY_BRUTE);
-    p = alf_gather_plan(g);
+    p = alf_gather_get_plan(g);
     check_true("8 a forced count is said as such", p->samples_forced && !p->undersampled && p->x.samples == 30, "");
     alf_gather_destroy(g);
     d.method = ALF_METHOD_SEPARABLE;
@@ -823,7 +823,7 @@ static void test_decisions(void)
     d.far_field = 1;
     g = decide("Young's, point source, forced", &d, ALF_TABLE_NOT_ASKED, ALF_TABLE_NOT_ASKED,
                ALF_FAR_NOT_APPLICABLE, ALF_FAR_WHY_POINT_SOURCE);
-    p = alf_gather_plan(g);
+    p = alf_gather_get_plan(g);
     snprintf(msg, sizeof msg, "N_F %g, bound %g", p->x.fresnel_number, p->x.far_field_error);
     check_true("8 a point source: flagged, N_F set, no bound", p->point_source && p->far_field_forced &&
                    p->x.fresnel_number > 0 && p->x.far_field_error == 0 && !p->samples_forced, msg);
@@ -842,7 +842,7 @@ static void test_decisions(void)
     d = desc2(lens, open, ALF_METHOD_SEPARABLE, 0.1, 12000 * MM, 1 * MM, 50, 50);
     g = decide("lens at 50 m, receivers +-12 m, count unknown", &d, ALF_TABLE_NOT_ASKED, ALF_TABLE_NOT_ASKED,
                ALF_FAR_DECLINED, ALF_FAR_WHY_DEARER_UNCOUNTED);
-    p = alf_gather_plan(g);
+    p = alf_gather_get_plan(g);
     snprintf(msg, sizeof msg, "%.0f nodes, closed %d, lens form %d", p->x.far_nodes, p->x.far_closed_form,
              p->x.far_lens_form);
     check_true("8 its nodes are sums, more than 8192", p->x.far_nodes > 8192 && !p->x.far_closed_form &&
@@ -851,7 +851,7 @@ static void test_decisions(void)
     d = desc2(lens, open, ALF_METHOD_TABLE, 0.1, 100 * MM, 1 * MM, 50, 50);
     g = decide("lens at 50 m, receivers +-0.1 m, table", &d, ALF_TABLE_BUILT, ALF_TABLE_OPEN, ALF_FAR_DECLINED,
                ALF_FAR_WHY_TABLE_CHEAPER);
-    p = alf_gather_plan(g);
+    p = alf_gather_get_plan(g);
     snprintf(msg, sizeof msg, "%ld x %ld vs %.0f", p->x.table_need_n, p->x.table_need_nz, p->x.far_nodes);
     check_true("8 the X x 1/Z table costs no more than P's", (double)p->x.table_need_n * p->x.table_need_nz <=
                    p->x.far_nodes, msg);
@@ -861,7 +861,7 @@ static void test_decisions(void)
     d.far_field = 1;
     g = decide("slit forced over +-6 rad at tol 1e-8", &d, ALF_TABLE_NOT_ASKED, ALF_TABLE_NOT_ASKED,
                ALF_FAR_DECLINED, ALF_FAR_WHY_OVER_CAP);
-    p = alf_gather_plan(g);
+    p = alf_gather_get_plan(g);
     snprintf(msg, sizeof msg, "%.0f nodes", p->x.far_nodes);
     check_true("8 even forced, P's table keeps to the cap", p->x.far_nodes > 4.0 * 1024 * 1024 &&
                    p->far_field_forced && p->undersampled && !p->x.far_field, msg);
@@ -877,9 +877,9 @@ static void test_decisions(void)
     alf_gather *gt = make(&d);
     d.method = ALF_METHOD_AUTO;
     g = decide("slit at N_F 0.45, auto", &d, ALF_TABLE_BUILT, ALF_TABLE_BUILT, ALF_FAR_DECLINED, ALF_FAR_WHY_BOUND);
-    p = alf_gather_plan(g);
+    p = alf_gather_get_plan(g);
     int same = p->method == ALF_METHOD_TABLE && p->requested == ALF_METHOD_AUTO &&
-               alf_gather_plan(gt)->requested == ALF_METHOD_TABLE && p->x.table_n == alf_gather_plan(gt)->x.table_n;
+               alf_gather_get_plan(gt)->requested == ALF_METHOD_TABLE && p->x.table_n == alf_gather_get_plan(gt)->x.table_n;
     for (int i = 0; same && i <= 200; i++) {
         double X = -1 * MM + 2 * MM * i / 200;
         same = alf_gather_irradiance_local(g, X, 0.7 * X, 0.01) == alf_gather_irradiance_local(gt, X, 0.7 * X, 0.01);
@@ -901,7 +901,7 @@ static void test_decisions(void)
     d.tx = tx;
     g = decide("sampled slit, borrowed", &d, ALF_TABLE_NOT_ASKED, ALF_TABLE_NOT_ASKED, ALF_FAR_DECLINED,
                ALF_FAR_WHY_BOUND_UNKNOWN);
-    check_true("8 its bound is unknown: INFINITY", isinf(alf_gather_plan(g)->x.far_field_error), "");
+    check_true("8 its bound is unknown: INFINITY", isinf(alf_gather_get_plan(g)->x.far_field_error), "");
     alf_gather_destroy(g);
     alf_transformer_destroy(tx);
 }

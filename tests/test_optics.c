@@ -112,7 +112,7 @@ static double lut_vs_analytic(const alf_slit *slits, int ns, double dx, double l
         exit(1);
     }
     alf_table_info info;
-    alf_transformer_table_info(tr, &info);
+    alf_transformer_get_table_info(tr, &info);
     double maxerr = 0, peak = 0;
     for (int i = 0; i < info.nx; i++) {
         double x = info.x0 + i * info.dx;
@@ -230,7 +230,7 @@ static void test_fig11(void)
         sum += fabs(alf_gather_irradiance_local(g, 0, 0, Z) - ref) / ref;
         sum2 += fabs(prod - ref) / ref;
     }
-    printf("     planner: %s\n", alf_gather_plan(g)->reason);
+    printf("     planner: %s\n", alf_gather_get_plan(g)->reason);
     check_le("3a Fig.11 centre 10-30 mm: mean rel. error", sum / 41, 1e-5);
     check_le("3b reference: 1D product vs 4(C^2+S^2)^2", sum2 / 41, 1e-12);
     alf_gather_destroy(g);
@@ -257,7 +257,7 @@ static void test_young(void)
         peak = fmax(peak, ref);
         maxerr = fmax(maxerr, fabs(got - ref));
     }
-    printf("     planner: %s\n", alf_gather_plan(g)->reason);
+    printf("     planner: %s\n", alf_gather_get_plan(g)->reason);
     check_le("4a Young's profile +-100 mm: max error / peak", maxerr / peak, 1e-3);
     /* Fringe period from the dark fringes: the envelope leaves zeros where
      * they are, so zero k sits at (k + 1/2) lambda Z / d. */
@@ -340,7 +340,7 @@ static void test_methods(void)
     }
     check_le("6a brute vs separable: max relative difference", bs, 1e-10);
     check_le("6b table vs separable: max difference / peak", ts / peak, 1e-4);
-    printf("     table plan: %s\n", alf_gather_plan(g[2])->reason);
+    printf("     table plan: %s\n", alf_gather_get_plan(g[2])->reason);
     for (int m = 0; m < 3; m++) alf_gather_destroy(g[m]);
 }
 
@@ -410,7 +410,7 @@ static void test_grating(void)
         }
         worst_pos = fmax(worst_pos, fabs(best / (q * xq) - 1));
     }
-    printf("     planner: %s\n", alf_gather_plan(g)->reason);
+    printf("     planner: %s\n", alf_gather_get_plan(g)->reason);
     check_le("8a binary grating orders 1-3: |Iq/I0 - sinc^2(aq)| / sinc^2", worst, 1e-2);
     check_le("8b order angle vs q lambda / p: rel. error", worst_pos, 1e-2);
     alf_gather_destroy(g);
@@ -435,7 +435,7 @@ static void test_lens(void)
     }
     axis_ctx c = {g, f};
     double zero = golden_min(axis_at, &c, 0.8 * z0, 1.2 * z0);
-    printf("     planner: %s\n", alf_gather_plan(g)->reason);
+    printf("     planner: %s\n", alf_gather_get_plan(g)->reason);
     check_le("9a lens focal plane vs Fraunhofer sinc^2: error / peak", maxerr / pk, 1e-2);
     check_le("9b first zero vs lambda f / A: rel. error", fabs(zero / z0 - 1), 1e-2);
     alf_gather_destroy(g);
@@ -460,8 +460,8 @@ static void test_planner(void)
             peak = fmax(peak, ref);
             maxerr = fmax(maxerr, fabs(alf_gather_axis(g, 0, X, Z) - ref));
         }
-        printf("     Z = %7.3f m: %6d samples, error / peak %.2e\n", Z, alf_gather_plan(g)->x.samples, maxerr / peak);
-        if (maxerr / peak > worst) worst = maxerr / peak, worst_samples = alf_gather_plan(g)->x.samples;
+        printf("     Z = %7.3f m: %6d samples, error / peak %.2e\n", Z, alf_gather_get_plan(g)->x.samples, maxerr / peak);
+        if (maxerr / peak > worst) worst = maxerr / peak, worst_samples = alf_gather_get_plan(g)->x.samples;
         alf_gather_destroy(g);
     }
     (void)worst_samples;
@@ -472,7 +472,7 @@ static void test_planner(void)
     alf_gather_desc d = desc_rect(A, A, lambda);
     set_box(&d, -half, half, 0, 0, Z, Z);
     alf_gather *g = make(&d);
-    int nyq = alf_gather_plan(g)->x.nyquist;
+    int nyq = alf_gather_get_plan(g)->x.nyquist;
     alf_gather_destroy(g);
     d.samples = nyq / 4;
     g = make(&d);
@@ -482,7 +482,7 @@ static void test_planner(void)
         peak = fmax(peak, ref);
         maxerr = fmax(maxerr, fabs(alf_gather_axis(g, 0, X, Z) - ref));
     }
-    check_true("10b forced Nyquist/4 is flagged under-sampled", alf_gather_plan(g)->undersampled, alf_gather_plan(g)->reason);
+    check_true("10b forced Nyquist/4 is flagged under-sampled", alf_gather_get_plan(g)->undersampled, alf_gather_get_plan(g)->reason);
     check_report(maxerr / peak > 1e-2, "10c forced Nyquist/4: error / peak is large", "%.3e > 1e-2 (10x the target)",
                  maxerr / peak);
     alf_gather_destroy(g);
@@ -564,8 +564,8 @@ static void test_paraxial(void)
         paraxial_curve("square 0.5 mm at 10 mm", &d, &r, 1, Z, &tol, 1, &cross);
         set_box(&d, 0, 0, 0, 0, Z, Z);
         alf_gather *g = make(&d);
-        check_true("11g near zone 10 mm: planner flags the paraxial range", alf_gather_plan(g)->beyond_paraxial,
-                   alf_gather_plan(g)->reason);
+        check_true("11g near zone 10 mm: planner flags the paraxial range", alf_gather_get_plan(g)->beyond_paraxial,
+                   alf_gather_get_plan(g)->reason);
         alf_gather_destroy(g);
     }
 }

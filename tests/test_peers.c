@@ -504,8 +504,8 @@ static double table_err(const alf_peer_opd *t, const alf_peer_opd *p, const alf_
                         double *ns_tab, double *ns_sep)
 {
     alf_peer_table_info ix, iy;
-    alf_peer_opd_table_info(t, 0, &ix);
-    alf_peer_opd_table_info(t, 1, &iy);
+    alf_peer_opd_get_table_info(t, 0, &ix);
+    alf_peer_opd_get_table_info(t, 1, &iy);
     double peak = (ix.n_theta ? ix.peak : 1.0) * (iy.n_theta ? iy.peak : 1.0), worst = 0;
     double *r = malloc(3 * (size_t)n * sizeof *r), *vt = malloc(2 * (size_t)n * sizeof *vt), *vp = vt + n;
     unsigned long long seed = 7;
@@ -528,7 +528,7 @@ static double table_err(const alf_peer_opd *t, const alf_peer_opd *p, const alf_
 static double table_axis_err(const alf_peer_opd *t, int axis, const alf_box *bx, int n)
 {
     alf_peer_table_info in;
-    alf_peer_opd_table_info(t, axis, &in);
+    alf_peer_opd_get_table_info(t, axis, &in);
     unsigned long long seed = 11;
     double worst = 0;
     for (int i = 0; i < n; i++) {
@@ -570,7 +570,7 @@ static void test_table(void)
     /* One plane at 10 mm. */
     alf_box plane = {{-0.6e-3, -0.6e-3, 0.01}, {0.6e-3, 0.6e-3, 0.01}};
     alf_peer_opd *t = table(s, s, lam, 0, plane, &tb), *p = opd(s, s, lam, 0, ALF_METHOD_SEPARABLE);
-    alf_peer_opd_table_info(t, 0, &info);
+    alf_peer_opd_get_table_info(t, 0, &info);
     printf("     %s\n", info.reason);
     double e = table_err(t, p, &plane, 5000, &nt, &np);
     check_le("table vs separable, square, plane at 10 mm: |d|/peak", e, 1e-4);
@@ -590,7 +590,7 @@ static void test_table(void)
     alf_peer_table_info ai;
     alf_error ae;
     alf_result ar = alf_peer_opd_create(&ad, &a, &ae);
-    int as_table = ar == ALF_OK && alf_peer_opd_table_info(a, 0, &ai) == ALF_OK && ai.n_theta == info.n_theta &&
+    int as_table = ar == ALF_OK && alf_peer_opd_get_table_info(a, 0, &ai) == ALF_OK && ai.n_theta == info.n_theta &&
                ai.n_u == info.n_u;
     for (int i = 0; as_table && i <= 100; i++) {
         double Xi = -0.6e-3 + 1.2e-3 * i / 100;
@@ -608,7 +608,7 @@ static void test_table(void)
     alf_peer_opd_destroy(p);
     t = table(s4, s4, lam, 0.5, box, &tb);
     p = opd(s4, s4, lam, 0.5, ALF_METHOD_SEPARABLE);
-    alf_peer_opd_table_info(t, 0, &info);
+    alf_peer_opd_get_table_info(t, 0, &info);
     printf("     %s\n", info.reason);
     e = table_err(t, p, &box, 10000, &nt, &np);
     check_le("table vs separable, square, box Z 20..30 mm, point source", e, 1e-4);
@@ -626,7 +626,7 @@ static void test_table(void)
     alf_box scr = {{-0.1, -0.1, 1.0}, {0.1, 0.1, 1.0}};
     t = table(sx, NULL, 550e-9, 0, scr, &tb);
     p = opd(sx, NULL, 550e-9, 0, ALF_METHOD_SEPARABLE);
-    alf_peer_opd_table_info(t, 0, &info);
+    alf_peer_opd_get_table_info(t, 0, &info);
     printf("     %s\n", info.reason);
     e = table_err(t, p, &scr, 20000, &nt, &np);
     check_le("table vs separable, Young's screen +-100 mm", e, 1e-4);

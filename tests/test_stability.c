@@ -56,12 +56,12 @@ static void undersampled(void)
 {
     double a = 0.5 * MM, lam = 700 * NM, Z = 10 * MM, half = 0.6 * MM, mn, mn2;
     alf_gather *g = square(a, lam, Z, half, 0);
-    int nyq = alf_gather_plan(g)->x.nyquist;
+    int nyq = alf_gather_get_plan(g)->x.nyquist;
     double good = profile(g, a, lam, Z, half, &mn);
     alf_gather_destroy(g);
     g = square(a, lam, Z, half, nyq / 4);
     double bad = profile(g, a, lam, Z, half, &mn2);
-    int flag = alf_gather_plan(g)->undersampled;
+    int flag = alf_gather_get_plan(g)->undersampled;
     alf_gather_destroy(g);
     printf("     square 10 mm: planner %.1e of peak (min %.1e); Nyquist/4 %.1e (min %.1e)\n", good, mn, bad, mn2);
     check_report(bad > 1e-2 && mn2 < -1e-3, "under-sampled gather aliases, irradiance negative",
@@ -75,14 +75,14 @@ static void near_zone(void)
     /* the 10 mm plan's sample count used at 0.5 mm (Fresnel number 714) */
     double a = 0.5 * MM, lam = 700 * NM, half = 0.3 * MM;
     alf_gather *g = square(a, lam, 10 * MM, half, 0);
-    int m10 = alf_gather_plan(g)->x.samples;
+    int m10 = alf_gather_get_plan(g)->x.samples;
     alf_gather_destroy(g);
     g = square(a, lam, 0.5 * MM, half, m10);
     double fixed = profile(g, a, lam, 0.5 * MM, half, NULL);
-    int flag = alf_gather_plan(g)->undersampled;
+    int flag = alf_gather_get_plan(g)->undersampled;
     alf_gather_destroy(g);
     g = square(a, lam, 0.5 * MM, half, 0);
-    int m05 = alf_gather_plan(g)->x.samples;
+    int m05 = alf_gather_get_plan(g)->x.samples;
     double planned = profile(g, a, lam, 0.5 * MM, half, NULL);
     alf_gather_destroy(g);
     check_report(fixed > 1e-2, "near zone 0.5 mm at the 10 mm sample count fails", "%d samples: error %.2e > 1e-2",
@@ -112,7 +112,7 @@ static void paraxial(void)
         alf_gather *g;
         alf_error e;
         if (alf_gather_create(&d, &g, &e)) exit(1);
-        flag[c] = alf_gather_plan(g)->beyond_paraxial;
+        flag[c] = alf_gather_get_plan(g)->beyond_paraxial;
         err[c] = 0;
         for (int i = 0; i <= 800; i++) {
             double X = d.receivers.hi[0] * i / 800;
@@ -153,7 +153,7 @@ static void tilted_source(void)
         peak = fmax(peak, rs);
         err = fmax(err, fabs(alf_gather_irradiance_local(g, X, 0, Z) - rs));
     }
-    int flag = alf_gather_plan(g)->beyond_paraxial;
+    int flag = alf_gather_get_plan(g)->beyond_paraxial;
     alf_gather_destroy(g);
     check_report(err / peak > 1e-2 && flag, "source 15 deg off the normal: off Rayleigh-Sommerfeld, flagged",
                  "error %.2e of peak on the lit spot, beyond_paraxial %d", err / peak, flag);
