@@ -65,6 +65,7 @@ int alf_method_parse(const char *s)
 
 void alf_box_settle(alf_box *b)
 {
+    if (!b) return;
     double *lo = b->lo, *hi = b->hi;
     for (int c = 0; c < 3; c++) {
         double m = 0.125 * (hi[c] - lo[c]) + 0.01 * fmax(fabs(lo[c]), fabs(hi[c]));

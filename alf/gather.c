@@ -37,10 +37,12 @@ double alf__axis_direct(const axis *a, double lambda, double X, double Z)
     return (acc * a->lscale[a->levels - 1] + points_sum(a, lambda, X, uz)) * uz / lambda;
 }
 
-int alf_gather_levels(const alf_gather *g) { return g->ax[0].levels; }
+/* Accessors and evaluations tolerate a NULL gather: 0 (alf.h). */
+int alf_gather_levels(const alf_gather *g) { return g ? g->ax[0].levels : 0; }
 
 int alf_gather_level_samples(const alf_gather *g, int axis_index, int level)
 {
+    if (!g) return 0;
     const axis *a = &g->ax[axis_index ? 1 : 0];
     if (level < 0 || level >= a->levels) return 0;
     return a->lstart[level + 1] - a->lstart[level];
@@ -48,6 +50,7 @@ int alf_gather_level_samples(const alf_gather *g, int axis_index, int level)
 
 double alf_gather_axis_level(const alf_gather *g, int axis_index, int level, double X, double Z)
 {
+    if (!g) return 0.0;
     const axis *a = &g->ax[axis_index ? 1 : 0];
     if (!(Z > 0.0) || level < 0 || level >= a->levels) return 0.0;
     return level_sum(a, g->lambda, level, X, 1.0 / Z);
@@ -55,6 +58,7 @@ double alf_gather_axis_level(const alf_gather *g, int axis_index, int level, dou
 
 double alf_gather_axis_points(const alf_gather *g, int axis_index, double X, double Z)
 {
+    if (!g) return 0.0;
     const axis *a = &g->ax[axis_index ? 1 : 0];
     if (!(Z > 0.0)) return 0.0;
     return points_sum(a, g->lambda, X, 1.0 / Z);
@@ -63,6 +67,7 @@ double alf_gather_axis_points(const alf_gather *g, int axis_index, double X, dou
 double alf_gather_axis_partial(const alf_gather *g, int axis_index, int levels_done, double acc, double points,
                                double Z)
 {
+    if (!g) return 0.0;
     const axis *a = &g->ax[axis_index ? 1 : 0];
     if (!(Z > 0.0) || levels_done < 1) return 0.0;
     if (levels_done > a->levels) levels_done = a->levels;
@@ -131,6 +136,7 @@ double alf__gather_far_sum(const alf_gather *g, int axis_index, double theta)
 
 double alf_gather_axis(const alf_gather *g, int axis_index, double X, double Z)
 {
+    if (!g) return 0.0;
     const axis *a = &g->ax[axis_index ? 1 : 0];
     if (!(Z > 0.0)) return 0.0;
     if (a->ftab) return axis_far(a, g->lambda, X, Z);
@@ -151,13 +157,18 @@ static double brute(const alf_gather *g, double X, double Y, double Z)
 
 double alf_gather_irradiance_local(const alf_gather *g, double X, double Y, double Z)
 {
-    if (!(Z > 0.0)) return 0.0;
+    if (!g || !(Z > 0.0)) return 0.0;
     if (g->method == ALF_METHOD_BRUTE) return brute(g, X, Y, Z);
     return alf_gather_axis(g, 0, X, Z) * alf_gather_axis(g, 1, Y, Z);
 }
 
 void alf_gather_to_local(const alf_gather *g, const double pos[3], double local[3])
 {
+    if (!local) return;
+    if (!g || !pos) {
+        local[0] = local[1] = local[2] = 0.0;
+        return;
+    }
     double d[3] = {pos[0] - g->o[0], pos[1] - g->o[1], pos[2] - g->o[2]};
     local[0] = dot3(d, g->u);
     local[1] = dot3(d, g->v);
@@ -166,6 +177,7 @@ void alf_gather_to_local(const alf_gather *g, const double pos[3], double local[
 
 double alf_gather_irradiance(const alf_gather *g, const double pos[3])
 {
+    if (!g || !pos) return 0.0;
     double p[3];
     alf_gather_to_local(g, pos, p);
     return alf_gather_irradiance_local(g, p[0], p[1], p[2]);
@@ -174,6 +186,8 @@ double alf_gather_irradiance(const alf_gather *g, const double pos[3])
 alf_result alf_gather_eval_local(const alf_gather *g, double X, double Y, double Z, double *out, alf_error *err)
 {
     alf_result r;
+    if (!g) return alf__fail(err, ALF_ERR_PARAM, "gather eval: gather is NULL");
+    if (!out) return alf__fail(err, ALF_ERR_PARAM, "gather eval: out (double *) is NULL");
     if ((r = alf__finite(err, "receiver X", X)) || (r = alf__finite(err, "receiver Y", Y)) ||
         (r = alf__finite(err, "receiver Z", Z)))
         return r;
@@ -183,7 +197,7 @@ alf_result alf_gather_eval_local(const alf_gather *g, double X, double Y, double
     return ALF_OK;
 }
 
-const alf_plan *alf_gather_get_plan(const alf_gather *g) { return &g->plan; }
+const alf_plan *alf_gather_get_plan(const alf_gather *g) { return g ? &g->plan : NULL; }
 
 void alf_gather_destroy(alf_gather *g)
 {
@@ -208,6 +222,9 @@ static alf_result check_vec(alf_error *err, const char *what, const double v[3])
 alf_result alf_occluder_frame(const alf_occluder *occ, double u[3], double v[3], double n[3], alf_error *err)
 {
     alf_result r;
+    if (!occ || !u || !v || !n)
+        return alf__fail(err, ALF_ERR_PARAM, "occluder frame: %s is NULL",
+                         !occ ? "occluder" : !u ? "u (double[3])" : !v ? "v (double[3])" : "n (double[3])");
     if ((r = check_vec(err, "occluder u", occ->u)) || (r = check_vec(err, "occluder v", occ->v))) return r;
     double nu = sqrt(dot3(occ->u, occ->u));
     if (!(nu > 0.0)) return alf__fail(err, ALF_ERR_PARAM, "occluder u axis has zero length");
@@ -360,7 +377,9 @@ static alf_result make_tables(alf_gather *g, const alf_gather_desc *d, double to
 alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_error *err)
 {
     alf_result r;
+    if (!out) return alf__fail(err, ALF_ERR_PARAM, "gather: out (alf_gather **) is NULL");
     *out = NULL;
+    if (!d) return alf__fail(err, ALF_ERR_PARAM, "gather: desc is NULL");
     if ((r = check_desc(d, err))) return r;
     alf_gather *g = calloc(1, sizeof *g);
     if (!g) return alf__fail(err, ALF_ERR_ALLOC, "gather: out of memory");

@@ -665,6 +665,7 @@ alf_result alf_peer_opd_eval(const alf_peer_opd *o, double X, double Y, double Z
 
 void alf_peer_opd_field(const alf_peer_opd *o, int axis, double X, double Z, double dest[2])
 {
+    if (!dest) return;
     dest[0] = dest[1] = 0.0;
     if (!o || (axis != 0 && axis != 1) || !(Z > 0.0) || !isfinite(X) || !isfinite(Z)) return;
     const opd_axis *a = &o->ax[axis];

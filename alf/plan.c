@@ -68,7 +68,7 @@ int alf_plan_samples(const alf_transformer *t, double lambda, double fmax, doubl
 {
     (void)lambda;
     const alf_interval *iv;
-    int niv = alf_transformer_support(t, &iv), total = 0;
+    int niv = alf_transformer_support(t, &iv), total = 0;   /* 0 for NULL */
     for (int k = 0; k < niv; k++) {
         int m = (int)ceil(margin * 2.0 * (iv[k].hi - iv[k].lo) * fmax);
         total += m > MIN_SAMPLES_PER_INTERVAL ? m : MIN_SAMPLES_PER_INTERVAL;

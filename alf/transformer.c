@@ -30,13 +30,26 @@ struct alf_transformer {
     double span;
 };
 
-alf_tx_kind alf_transformer_kind(const alf_transformer *t) { return t->kind; }
-int alf_transformer_support(const alf_transformer *t, const alf_interval **iv) { *iv = t->iv; return t->niv; }
-int alf_transformer_points(const alf_transformer *t, const alf_point_term **pt) { *pt = t->pt; return t->npt; }
-double alf_transformer_span(const alf_transformer *t) { return t->span; }
+/* Accessors tolerate NULL (alf.h): an absent transformer is open space. */
+alf_tx_kind alf_transformer_kind(const alf_transformer *t) { return t ? t->kind : ALF_TX_OPEN; }
+
+int alf_transformer_support(const alf_transformer *t, const alf_interval **iv)
+{
+    if (iv) *iv = t ? t->iv : NULL;
+    return t ? t->niv : 0;
+}
+
+int alf_transformer_points(const alf_transformer *t, const alf_point_term **pt)
+{
+    if (pt) *pt = t ? t->pt : NULL;
+    return t ? t->npt : 0;
+}
+
+double alf_transformer_span(const alf_transformer *t) { return t ? t->span : 0.0; }
 
 double alf_transformer_feature(const alf_transformer *t)
 {
+    if (!t) return 0.0;
     switch (t->kind) {
     case ALF_TX_SLITS:
     case ALF_TX_BIN_GRATING:
@@ -51,7 +64,7 @@ double alf_transformer_feature(const alf_transformer *t)
 
 alf_result alf_transformer_get_table_info(const alf_transformer *t, alf_table_info *info)
 {
-    if (t->kind != ALF_TX_SAMPLED) return ALF_ERR_PARAM;
+    if (!t || !info || t->kind != ALF_TX_SAMPLED) return ALF_ERR_PARAM;
     *info = t->info;
     return ALF_OK;
 }
@@ -164,6 +177,7 @@ static double eval_sin_grating(const alf_transformer *t, double x, double theta)
 
 double alf_transformer_eval(const alf_transformer *t, double x, double theta)
 {
+    if (!t) return 0.0;
     switch (t->kind) {
     case ALF_TX_SLITS:
     case ALF_TX_BIN_GRATING: return eval_slits(t, x, theta);
@@ -218,6 +232,7 @@ double alf__transformer_marginal(const alf_transformer *t, double theta)
  * its cos(2 pi d theta / lambda), a grating its x-periodic factor. */
 double alf_transformer_local_freq(const alf_transformer *t, double theta_max, double slope)
 {
+    if (!t) return 0.0;
     double l = t->lambda, s = fabs(slope);
     switch (t->kind) {
     case ALF_TX_SLITS:
@@ -288,7 +303,9 @@ static alf_result check_desc(const alf_tx_desc *d, double lambda, alf_error *err
 
 alf_result alf_transformer_create(const alf_tx_desc *d, double lambda, alf_transformer **out, alf_error *err)
 {
+    if (!out) return alf__fail(err, ALF_ERR_PARAM, "transformer: out (alf_transformer **) is NULL");
     *out = NULL;
+    if (!d) return alf__fail(err, ALF_ERR_PARAM, "transformer: desc is NULL");
     alf_result r = check_desc(d, lambda, err);
     if (r) return r;
     alf_transformer *t = calloc(1, sizeof *t);
@@ -348,6 +365,39 @@ alf_result alf_transformer_create(const alf_tx_desc *d, double lambda, alf_trans
     return ALF_OK;
 }
 
+/* The table's rows: row i is T(x_i, theta_j) for j < nth at theta_j =
+ * (jlo + j) dth, by one FFT of g over k (buf: nfft complex, scratch). The
+ * FFT is planned and destroyed here: FFTW's planner, not thread-safe.
+ * Returns 1 when out of memory (tab then unfilled), else 0. */
+static int wigner_rows(const double complex *tc, int n, double dx, double lambda, long nfft, long jlo, long nth,
+                           double dth, fftw_complex *buf, double *tab)
+{
+    /* The sinc factor is the transform of one cell of g; it is the same for
+     * every row. */
+    double *cellf = malloc(sizeof *cellf * (size_t)nth);
+    if (!cellf) return 1;
+    fftw_plan plan = fftw_plan_dft_1d((int)nfft, buf, buf, FFTW_FORWARD, FFTW_ESTIMATE);
+    for (long j = 0; j < nth; j++) cellf[j] = 2.0 * dx * alf__sinc(2.0 * dx * (jlo + j) * dth / lambda);
+    for (int i = 0; i < n; i++) {
+        for (long k = 0; k < nfft; k++) buf[k] = 0.0;
+        int kmax = i < n - 1 - i ? i : n - 1 - i;
+        for (int k = -kmax; k <= kmax; k++) {
+            double complex g = tc[i + k] * conj(tc[i - k]);
+            long idx = k >= 0 ? k : nfft + k;
+            buf[idx] = g;
+        }
+        fftw_execute(plan);
+        double *row = tab + (size_t)i * (size_t)nth;
+        for (long j = 0; j < nth; j++) {
+            long jj = ((jlo + j) % nfft + nfft) % nfft;
+            row[j] = cellf[j] * creal(buf[jj]);
+        }
+    }
+    fftw_destroy_plan(plan);
+    free(cellf);
+    return 0;
+}
+
 /* Exact Wigner distribution of the step function t, at cell centres x_i:
  * g(s) = t(x_i + s/2) t*(x_i - s/2) is constant on s in ((2k-1) dx, (2k+1) dx)
  * with value t[i+k] t*[i-k], so
@@ -359,7 +409,9 @@ alf_result alf_transformer_create_sampled(const alf_sampled_desc *d, double lamb
                                           alf_error *err)
 {
     alf_result r;
+    if (!out) return alf__fail(err, ALF_ERR_PARAM, "sampled transformer: out (alf_transformer **) is NULL");
     *out = NULL;
+    if (!d) return alf__fail(err, ALF_ERR_PARAM, "sampled transformer: desc is NULL");
     if ((r = alf__positive(err, "wavelength", lambda))) return r;
     if (!d->t) return alf__fail(err, ALF_ERR_PARAM, "sampled transmittance: samples pointer is NULL");
     if (d->n < 2 || d->n > 1000000)
@@ -399,36 +451,14 @@ alf_result alf_transformer_create_sampled(const alf_sampled_desc *d, double lamb
         fftw_free(buf);
         return alf__fail(err, ALF_ERR_ALLOC, "sampled transformer: out of memory");
     }
-    fftw_plan plan = fftw_plan_dft_1d((int)nfft, buf, buf, FFTW_FORWARD, FFTW_ESTIMATE);
     const double complex *tc = (const double complex *)(const void *)d->t;
-
-    /* The sinc factor is the transform of one cell of g; it is the same for
-     * every row. */
-    double *cellf = malloc(sizeof *cellf * (size_t)nth);
-    for (long j = 0; j < nth && cellf; j++) cellf[j] = 2.0 * d->dx * alf__sinc(2.0 * d->dx * (jlo + j) * dth / lambda);
-    for (int i = 0; i < n && cellf; i++) {
-        for (long k = 0; k < nfft; k++) buf[k] = 0.0;
-        int kmax = i < n - 1 - i ? i : n - 1 - i;
-        for (int k = -kmax; k <= kmax; k++) {
-            double complex g = tc[i + k] * conj(tc[i - k]);
-            long idx = k >= 0 ? k : nfft + k;
-            buf[idx] = g;
-        }
-        fftw_execute(plan);
-        double *row = tab + (size_t)i * (size_t)nth;
-        for (long j = 0; j < nth; j++) {
-            long jj = ((jlo + j) % nfft + nfft) % nfft;
-            row[j] = cellf[j] * creal(buf[jj]);
-        }
-    }
-    fftw_destroy_plan(plan);
+    int oom = wigner_rows(tc, n, d->dx, lambda, nfft, jlo, nth, dth, buf, tab);
     fftw_free(buf);
-    if (!cellf) {
+    if (oom) {
         free(tab);
         free(t);
         return alf__fail(err, ALF_ERR_ALLOC, "sampled transformer: out of memory");
     }
-    free(cellf);
 
     t->kind = ALF_TX_SAMPLED;
     t->lambda = lambda;

@@ -640,6 +640,54 @@ static void test_bad_input(void)
     check_true("12i eval at Z <= 0 rejected", r == ALF_ERR_GEOMETRY && strstr(e.msg, "behind"), e.msg);
     r = alf_gather_eval_local(g, NAN, 0, 0.5, &v, &e);
     check_true("12j eval at NaN rejected", r == ALF_ERR_PARAM && strstr(e.msg, "X"), e.msg);
+
+    /* NULL pointers: a code and a message from what can fail, 0 or NULL from accessors */
+    int nulls = 0, bad = 0;
+    alf_transformer *tr = (alf_transformer *)&d;
+    alf_gather *gn = (alf_gather *)&d;
+#define EXPECT_NULL_PARAM(call, out_ptr)                                                                     \
+    do {                                                                                                     \
+        e.msg[0] = 0;                                                                                        \
+        alf_result rr = (call);                                                                              \
+        nulls++;                                                                                             \
+        if (rr != ALF_ERR_PARAM || !strstr(e.msg, "NULL") || (out_ptr) != NULL) bad++, printf("     %s\n", #call); \
+    } while (0)
+    EXPECT_NULL_PARAM(alf_gather_create(NULL, &gn, &e), gn);
+    EXPECT_NULL_PARAM(alf_gather_create(&d, NULL, &e), NULL);
+    EXPECT_NULL_PARAM(alf_transformer_create(NULL, 550 * NM, &tr, &e), tr);
+    tr = (alf_transformer *)&d;
+    EXPECT_NULL_PARAM(alf_transformer_create(&t, 550 * NM, NULL, &e), NULL);
+    EXPECT_NULL_PARAM(alf_transformer_create_sampled(NULL, 550 * NM, &tr, &e), tr);
+    EXPECT_NULL_PARAM(alf_transformer_create_sampled(NULL, 550 * NM, NULL, &e), NULL);
+    EXPECT_NULL_PARAM(alf_gather_eval_local(NULL, 0, 0, 1, &v, &e), NULL);
+    EXPECT_NULL_PARAM(alf_gather_eval_local(g, 0, 0, 1, NULL, &e), NULL);
+    double fu[3], fv[3], fn[3];
+    EXPECT_NULL_PARAM(alf_occluder_frame(NULL, fu, fv, fn, &e), NULL);
+    EXPECT_NULL_PARAM(alf_occluder_frame(&d.occ, fu, NULL, fn, &e), NULL);
+#undef EXPECT_NULL_PARAM
+    alf_table_info ti;
+    const alf_interval *iv = (const alf_interval *)&d;
+    const alf_point_term *pt = (const alf_point_term *)&d;
+    double loc[3] = {1, 1, 1};
+    alf_gather_to_local(NULL, loc, loc);
+    alf_box_settle(NULL);
+    alf_fresnel(1.0, NULL, NULL);
+    int quiet = alf_gather_get_plan(NULL) == NULL && alf_gather_irradiance_local(NULL, 0, 0, 1) == 0 &&
+                alf_gather_irradiance(NULL, loc) == 0 && alf_gather_irradiance(g, NULL) == 0 &&
+                alf_gather_axis(NULL, 0, 0, 1) == 0 && alf_gather_levels(NULL) == 0 &&
+                alf_gather_level_samples(NULL, 0, 0) == 0 && alf_gather_axis_level(NULL, 0, 0, 0, 1) == 0 &&
+                alf_gather_axis_points(NULL, 0, 0, 1) == 0 && alf_gather_axis_partial(NULL, 0, 1, 1, 1, 1) == 0 &&
+                loc[0] == 0 && loc[1] == 0 && loc[2] == 0 && alf_transformer_eval(NULL, 0, 0) == 0 &&
+                alf_transformer_kind(NULL) == ALF_TX_OPEN && alf_transformer_support(NULL, &iv) == 0 && iv == NULL &&
+                alf_transformer_points(NULL, &pt) == 0 && pt == NULL && alf_transformer_support(NULL, NULL) == 0 &&
+                alf_transformer_get_table_info(NULL, &ti) == ALF_ERR_PARAM && alf_transformer_span(NULL) == 0 &&
+                alf_transformer_feature(NULL) == 0 && alf_transformer_local_freq(NULL, 0.1, 1) == 0 &&
+                alf_plan_samples(NULL, 550 * NM, 1e5, 2) == 0 && alf_method_parse(NULL) == -1 &&
+                alf_ref_slits_1d(NULL, 2, 550 * NM, 1, 0, 0, 0, 0) == 0 &&
+                alf_ref_rs(NULL, 1, 550 * NM, 0, 0, 0, 0, 0, 1, 0) == 0;
+    char nmsg[96];
+    snprintf(nmsg, sizeof nmsg, "%d of %d NULL calls without ALF_ERR_PARAM and a message", bad, nulls);
+    check_true("12j2 NULL arguments: ALF_ERR_PARAM naming them; accessors give 0 or NULL", bad == 0 && quiet, nmsg);
     alf_gather_destroy(g);
 
     const char *bad_args[][2] = {
