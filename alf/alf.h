@@ -16,10 +16,27 @@
  *
  * An alf_gather binds an occluder, a source, a wavelength, a method and the
  * receivers' bounding box. At creation the sampling planner chooses samples
- * per axis (and table sizes for ALF_METHOD_TABLE) from that box; the choice
- * and its reasons are readable with alf_gather_get_plan(). Evaluation is then
- * read-only and thread-safe: call alf_gather_irradiance() from any number of
- * threads on the same gather.
+ * per axis (and table sizes for ALF_METHOD_TABLE) from that box; what it
+ * chose, and why, is data in the alf_plan of alf_gather_get_plan() (its
+ * `reason` says the same in prose, for people). Evaluation is then read-only.
+ *
+ * Usage: Young's slits, irradiance on a screen 1 m away.
+ *
+ *     alf_gather_desc d = {0};   // method 0: ALF_METHOD_AUTO, the planner's
+ *     d.occ = (alf_occluder){.u = {1, 0, 0}, .v = {0, 1, 0},
+ *         .x = {.kind = ALF_TX_SLITS, .width = 35e-6, .count = 2, .separation = 0.2e-3},
+ *         .y = {.kind = ALF_TX_SLITS, .width = 35e-6}};
+ *     d.src = (alf_source){.kind = ALF_SOURCE_PLANE, .dir = {0, 0, 1}};
+ *     d.lambda = 550e-9;
+ *     d.receivers = (alf_box){{-0.01, -0.01, 1.0}, {0.01, 0.01, 1.0}};
+ *     alf_gather *g;
+ *     alf_error err;
+ *     if (alf_gather_create(&d, &g, &err)) return fprintf(stderr, "%s\n", err.msg), 1;
+ *     double I = alf_gather_irradiance_local(g, 1e-3, 0.0, 1.0);   // X = 1 mm
+ *     alf_gather_destroy(g);
+ *
+ * Build: cc app.c -lalf -lfftw3 -lm -fopenmp, or after `make install`
+ * (#include <alf/alf.h>) cc app.c $(pkg-config --cflags --libs alf).
  *
  * Irradiance is relative to the illumination's irradiance at the occluder:
  * 1 everywhere for a plane wave and no occluder; (zs/(zs+Z))^2 for a point
@@ -27,11 +44,35 @@
  *
  * Ownership: *_create returns an object the caller owns and frees with the
  * matching *_destroy (NULL is accepted). Pointers passed in descs are borrowed
- * for the duration of the call only; objects copy what they keep.
+ * for the duration of the call only; objects copy what they keep. Pointers an
+ * accessor returns stay owned by the object and valid until it is destroyed.
  *
  * Errors: functions that can fail return alf_result and, when err is not
- * NULL, fill err->msg with a sentence naming the bad parameter and its value.
- * There is no global error state.
+ * NULL, fill err->msg with a sentence naming the bad parameter and its value;
+ * a NULL pointer where an object or a result is needed is ALF_ERR_PARAM.
+ * Accessors and evaluations that cannot return a code take a NULL object as
+ * an empty one and return 0 (or NULL). There is no global error state.
+ *
+ * Threading: no function here keeps global state of its own (FFTW's
+ * planner, below, is the exception), and each entry says whether it is
+ * thread-safe (peers.h says the same of its own):
+ *   - "Thread-safe": any number of threads may call it at once, on the same
+ *     objects (it only reads them) - every evaluation of a gather or a
+ *     transformer, every accessor, the Fourier-optics reference.
+ *   - "Thread-safe on distinct ...": it writes its object or result, so two
+ *     threads must not pass the same one (creation, alf_box_settle, the
+ *     colour conversions' outputs).
+ *   - A destroy must not run while another thread still uses the object.
+ *   - alf_transformer_create_sampled is NOT thread-safe: it calls FFTW's
+ *     planner (fftw_plan_dft_1d, fftw_destroy_plan), which is not. Do not
+ *     create sampled transformers from several threads at once, nor while
+ *     other code plans FFTW (alf_asm_create/destroy of peers.h, or yours).
+ * OpenMP runs inside alf_gather_create (a parallel loop over the nodes of
+ * each X x 1/Z table and of each far-field table) and alf_spectrum_choose
+ * (a parallel loop over wavelengths, each creating gathers); nothing else
+ * here starts threads. Called from inside a parallel region, these nested
+ * loops run on the calling thread unless nesting is enabled. Results never
+ * depend on the number of threads: each value is computed by one thread.
  */
 #ifndef ALF_H
 #define ALF_H
@@ -57,6 +98,7 @@ typedef struct alf_error {
     char msg[256];
 } alf_error;
 
+/* A static string for r ("ok", "invalid parameter", ...). Thread-safe. */
 const char *alf_result_str(alf_result r);
 
 /* ----------------------------------------------------------- transformers */
@@ -113,24 +155,38 @@ typedef struct alf_point_term { double x, amp, freq; } alf_point_term;
 
 typedef struct alf_transformer alf_transformer;
 
+/* A closed-form transformer for one wavelength (m). *out is NULL on an
+ * error. Thread-safe on distinct out. */
 alf_result alf_transformer_create(const alf_tx_desc *desc, double lambda,
                                   alf_transformer **out, alf_error *err);
+/* The tabulated transformer of a sampled t (alf_sampled_desc). NOT
+ * thread-safe: it plans its FFT with FFTW, whose planner is not (see
+ * Threading above). */
 alf_result alf_transformer_create_sampled(const alf_sampled_desc *desc, double lambda,
                                           alf_transformer **out, alf_error *err);
+/* NULL accepted. Not while another thread uses t. */
 void alf_transformer_destroy(alf_transformer *t);
 
-/* Distributed part T(x, theta) (units of length); point terms excluded. */
+/* Distributed part T(x, theta) (units of length); point terms excluded.
+ * NULL t: 0. Thread-safe. */
 double alf_transformer_eval(const alf_transformer *t, double x, double theta);
+/* NULL t: ALF_TX_OPEN. Thread-safe. */
 alf_tx_kind alf_transformer_kind(const alf_transformer *t);
-/* Disjoint sorted intervals outside which the distributed part is zero. */
+/* Disjoint sorted intervals outside which the distributed part is zero: their
+ * count, *iv (if iv is not NULL) pointing at them, owned by t. NULL t: 0 and
+ * *iv = NULL. Thread-safe. */
 int alf_transformer_support(const alf_transformer *t, const alf_interval **iv);
+/* The point terms, the same way. Thread-safe. */
 int alf_transformer_points(const alf_transformer *t, const alf_point_term **pt);
-/* Fills info for ALF_TX_SAMPLED; returns ALF_ERR_PARAM for other kinds. */
+/* Fills info for ALF_TX_SAMPLED; ALF_ERR_PARAM for other kinds or a NULL
+ * argument. Thread-safe. */
 alf_result alf_transformer_get_table_info(const alf_transformer *t, alf_table_info *info);
 /* Upper bound of the local frequency (cycles per metre) along x of
- * T(x, theta(x)) where |theta| <= theta_max and dtheta/dx = slope. */
+ * T(x, theta(x)) where |theta| <= theta_max and dtheta/dx = slope. NULL t: 0.
+ * Thread-safe. */
 double alf_transformer_local_freq(const alf_transformer *t, double theta_max, double slope);
-/* Span of the whole pattern (m): distance between the outermost edges. */
+/* Span of the whole pattern (m): distance between the outermost edges.
+ * NULL t: 0. Thread-safe. */
 double alf_transformer_span(const alf_transformer *t);
 
 /* ---------------------------------------------------------------- sources */
@@ -156,9 +212,11 @@ typedef enum alf_method {
     ALF_METHOD_TABLE        /* Ix, Iy tabulated over the receivers' X, Y and Z (or the far field's table) */
 } alf_method;
 
-/* "auto", "brute", "separable", "table"; "?" for a value out of range. */
+/* "auto", "brute", "separable", "table"; "?" for a value out of range.
+ * Thread-safe. */
 const char *alf_method_name(alf_method m);
-/* Parses "auto", "brute", "separable", "table"; returns -1 if unknown or NULL. */
+/* Parses "auto", "brute", "separable", "table"; returns -1 if unknown or NULL.
+ * Thread-safe. */
 int alf_method_parse(const char *s);
 
 typedef struct alf_occluder {
@@ -168,7 +226,8 @@ typedef struct alf_occluder {
 } alf_occluder;
 
 /* The occluder's orthonormal frame: u normalised, v made orthogonal to it,
- * n = u x v (the way light travels through it). */
+ * n = u x v (the way light travels through it). Thread-safe on distinct
+ * u, v, n. */
 alf_result alf_occluder_frame(const alf_occluder *occ, double u[3], double v[3], double n[3], alf_error *err);
 
 /* Axis-aligned box in the occluder frame (X, Y, Z), Z > 0 downstream. */
@@ -179,7 +238,8 @@ typedef struct alf_box { double lo[3], hi[3]; } alf_box;
  * snaps it outward to a grid of a power of two near an eighth of the extent
  * (a quarter of lo for Z): receivers that move a little give the same box,
  * so a plan made for the box before still serves (a renderer can keep it, and
- * the result does not depend on whether it did). */
+ * the result does not depend on whether it did). NULL: nothing. Thread-safe
+ * on distinct boxes. */
 void alf_box_settle(alf_box *b);
 
 typedef struct alf_gather_desc {
@@ -319,20 +379,29 @@ typedef struct alf_plan {
 
 typedef struct alf_gather alf_gather;
 
+/* Plans and builds a gather (tables included: the expensive part). *out is
+ * NULL on an error. Thread-safe on distinct out (alf_spectrum_choose creates
+ * gathers from several threads at once); runs OpenMP loops over table nodes. */
 alf_result alf_gather_create(const alf_gather_desc *desc, alf_gather **out, alf_error *err);
+/* NULL accepted. Not while another thread uses g. */
 void alf_gather_destroy(alf_gather *g);
+/* The plan, owned by g (NULL for a NULL g). Thread-safe. */
 const alf_plan *alf_gather_get_plan(const alf_gather *g);
 
-/* Irradiance at a point in the occluder frame; 0 for Z <= 0. Thread-safe. */
+/* Irradiance at a point in the occluder frame; 0 for Z <= 0 or a NULL g.
+ * Thread-safe. */
 double alf_gather_irradiance_local(const alf_gather *g, double X, double Y, double Z);
-/* The same at a world position. */
+/* The same at a world position; 0 for a NULL g or pos. Thread-safe. */
 double alf_gather_irradiance(const alf_gather *g, const double pos[3]);
-/* Checked: rejects NaN and Z <= 0 (receiver behind the occluder). */
+/* Checked: rejects NaN and Z <= 0 (receiver behind the occluder), and a NULL
+ * g or out. Thread-safe on distinct out. */
 alf_result alf_gather_eval_local(const alf_gather *g, double X, double Y, double Z,
                                  double *out, alf_error *err);
-/* World point -> occluder frame. */
+/* World point -> occluder frame; (0, 0, 0) for a NULL g or pos, nothing for
+ * a NULL local. Thread-safe on distinct local. */
 void alf_gather_to_local(const alf_gather *g, const double pos[3], double local[3]);
-/* Flatland factors: Ix(X, Z) and Iy(Y, Z), so that I = Ix Iy. */
+/* Flatland factors: Ix(X, Z) and Iy(Y, Z), so that I = Ix Iy (axis 0: x,
+ * else y); 0 for a NULL g. Thread-safe. */
 double alf_gather_axis(const alf_gather *g, int axis, double X, double Z);
 
 /* Progressive refinement, per axis. The distributed samples fall into
@@ -341,24 +410,27 @@ double alf_gather_axis(const alf_gather *g, int axis, double X, double Z);
  * for levels 0, 1, ... k-1 in that order (in double) and the point terms once;
  * alf_gather_axis_partial(k, acc, points) is then the midpoint-rule gather on
  * the level-(k-1) grid, and for k = levels it equals alf_gather_axis to the
- * bit (separable method). Thread-safe like every evaluation. */
+ * bit (separable method). All five return 0 for a NULL g. Thread-safe like
+ * every evaluation. */
 int alf_gather_levels(const alf_gather *g);
 int alf_gather_level_samples(const alf_gather *g, int axis, int level);
 double alf_gather_axis_level(const alf_gather *g, int axis, int level, double X, double Z);
 double alf_gather_axis_points(const alf_gather *g, int axis, double X, double Z);
 double alf_gather_axis_partial(const alf_gather *g, int axis, int levels_done, double acc, double points, double Z);
 
-/* Samples per axis that the criterion of physics.md section 5 asks for. */
+/* Samples per axis that the criterion of physics.md section 5 asks for; 0
+ * for a NULL t. Thread-safe. */
 int alf_plan_samples(const alf_transformer *t, double lambda, double fmax, double margin);
 /* The planner's model of the paraxial model's error against
  * Rayleigh-Sommerfeld, relative to peak, for an occluder of span D whose
  * narrowest opening is `feature` (0: none), at `angle` (rad) between the
  * receiver and the occluder, of which `outside` lies outside the geometric
  * beam (in the far zone both are the receiver's angle); and its inverse, the
- * far-zone limit angle for a tolerance. */
+ * far-zone limit angle for a tolerance. Thread-safe. */
 double alf_paraxial_error_model(double span, double feature, double lambda, double angle, double outside);
 double alf_paraxial_limit(double span, double feature, double lambda, double tol);
-/* Narrowest opening of a transformer's pattern (m), 0 if none. */
+/* Narrowest opening of a transformer's pattern (m), 0 if none or t is NULL.
+ * Thread-safe. */
 double alf_transformer_feature(const alf_transformer *t);
 
 /* --------------------------------------------------------------- spectrum */
@@ -374,16 +446,23 @@ typedef struct alf_spectrum {
 } alf_spectrum;
 
 /* n == 1: one wavelength lo_nm (hi_nm ignored), grey weights.
- * n > 1: n wavelengths at the centres of equal bins over [lo_nm, hi_nm]. */
+ * n > 1: n wavelengths at the centres of equal bins over [lo_nm, hi_nm].
+ * A NULL s is ALF_ERR_PARAM. Thread-safe on distinct s. */
 alf_result alf_spectrum_make(alf_spectrum *s, int n, double lo_nm, double hi_nm, alf_error *err);
+/* rgb = sum_i weight[i] irradiance[i] (s->n irradiances). The colour
+ * functions here take no NULL: every array must be given. Thread-safe on
+ * distinct rgb. */
 void alf_spectrum_resolve(const alf_spectrum *s, const double *irradiance, double rgb[3]);
-/* CIE 1931 2-degree colour matching functions, Wyman-Sloan-Shirley fit. */
+/* CIE 1931 2-degree colour matching functions, Wyman-Sloan-Shirley fit.
+ * Thread-safe on distinct xyz. */
 void alf_cie_xyz(double lambda_nm, double xyz[3]);
+/* CIE XYZ <-> linear sRGB (D65). Thread-safe on distinct outputs. */
 void alf_xyz_to_linear_srgb(const double xyz[3], double rgb[3]);
 void alf_linear_srgb_to_xyz(const double rgb[3], double xyz[3]);
-/* sRGB transfer curve, linear [0, 1] -> encoded [0, 1]. */
+/* sRGB transfer curve, linear [0, 1] -> encoded [0, 1]. Thread-safe. */
 double alf_srgb_encode(double linear);
-/* CIE 1976 L*a*b* colour difference of two linear sRGB colours (D65 white). */
+/* CIE 1976 L*a*b* colour difference of two linear sRGB colours (D65 white).
+ * Thread-safe. */
 double alf_delta_e76(const double rgb_a[3], const double rgb_b[3]);
 
 /* How many wavelengths white light needs at some receivers: the colour
@@ -417,23 +496,26 @@ typedef struct alf_spectrum_choice {
 /* d: occluder, source, receivers box, tol, samples and theta_max as for a
  * gather; d->lambda, method and levels are ignored; d->tx and d->ty must be
  * NULL (transformers are per wavelength). max_delta_e <= 0: 2.3, one
- * just-noticeable difference. On an error *out is left as it was. Costs
- * 137 separable gathers (198 when 31 is chosen), each at the probes' X and
- * Y: Young's 200 mm screen about 1 s. */
+ * just-noticeable difference. On an error *out is left as it was; a NULL d
+ * or out is ALF_ERR_PARAM. Costs 137 separable gathers (198 when 31 is
+ * chosen), each at the probes' X and Y: Young's 200 mm screen about 1 s.
+ * Runs an OpenMP loop over wavelengths. Thread-safe on distinct out. */
 alf_result alf_spectrum_choose(const alf_gather_desc *d, double lo_nm, double hi_nm, double max_delta_e,
                                alf_spectrum_choice *out, alf_error *err);
 
 /* -------------------------------------------------- Fourier-optics reference
  * Written independently of the ALF path, to validate it. */
 
-/* Fresnel integrals C(x) = int_0^x cos(pi t^2/2) dt, S likewise; |error| <= 1e-9. */
+/* Fresnel integrals C(x) = int_0^x cos(pi t^2/2) dt, S likewise; |error| <= 1e-9.
+ * A NULL c or s is not written. Thread-safe on distinct c, s. */
 void alf_fresnel(double x, double *c, double *s);
 
 typedef struct alf_slit { double center, width; } alf_slit;   /* m */
 
 /* Paraxial irradiance along one axis behind a set of slits, by Fresnel
  * integrals (physics.md section 6). zs <= 0 means a plane wave with angle
- * theta0; otherwise a point source at (xs, -zs). */
+ * theta0; otherwise a point source at (xs, -zs). 0 for NULL slits.
+ * Thread-safe. */
 double alf_ref_slits_1d(const alf_slit *slits, int n, double lambda, double Z,
                         double xs, double zs, double theta0, double X);
 
@@ -441,7 +523,8 @@ double alf_ref_slits_1d(const alf_slit *slits, int n, double lambda, double Z,
  * (centre cx, cy; sizes wx, wy), lit by a plane wave at normal incidence
  * (zs <= 0) or a point source at (xs, ys, -zs) with unit irradiance at the
  * occluder. Returns |U|^2 at (X, Y, Z). `per_rad` quadrature nodes per radian
- * of phase change (0: 4); the nodes are Gauss-Legendre within sub-cells. */
+ * of phase change (0: 4); the nodes are Gauss-Legendre within sub-cells.
+ * 0 for NULL rects. Thread-safe. */
 typedef struct alf_rect2 { double cx, cy, wx, wy; } alf_rect2;
 double alf_ref_rs(const alf_rect2 *rects, int n, double lambda,
                   double xs, double ys, double zs,
