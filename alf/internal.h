@@ -12,6 +12,18 @@
 alf_result alf__fail(alf_error *err, alf_result code, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
 
+/* Clears err (if any) and returns ALF_OK: a success that leaves no stale message. */
+static inline alf_result alf__ok(alf_error *err)
+{
+    if (err) {
+        err->code = ALF_OK;
+        err->msg[0] = '\0';
+    }
+    return ALF_OK;
+}
+
+static inline int alf__finite_pos(double v) { return isfinite(v) && v > 0.0; }
+
 /* Finite and > 0, else ALF_ERR_PARAM naming `what` and its value. */
 alf_result alf__positive(alf_error *err, const char *what, double v);
 alf_result alf__finite(alf_error *err, const char *what, double v);
