@@ -266,7 +266,7 @@ typedef struct alf_gather_desc {
 
 /* How an axis's X x 1/Z table was decided (alf_axis_plan.table). */
 typedef enum alf_table_status {
-    ALF_TABLE_NOT_ASKED = 0,  /* the method is not TABLE: no table considered */
+    ALF_TABLE_NOT_ASKED = 0,  /* the method run is BRUTE or SEPARABLE: no table considered */
     ALF_TABLE_BUILT,          /* built, table_n x table_nz nodes, read by Catmull-Rom */
     ALF_TABLE_OPEN,           /* nothing to tabulate (an open axis: no distributed part and no point
                                  terms): the factor is exact */
@@ -282,8 +282,8 @@ typedef enum alf_table_status {
 typedef enum alf_far_status {
     ALF_FAR_NOT_APPLICABLE = 0, /* not for this gather or axis: brute method, levels, point source,
                                    no distributed part, or desc.far_field = -1 */
-    ALF_FAR_DECLINED,           /* weighed and not used: its bound > tol/4 (or unknown), or its table
-                                   costs more than the alternative */
+    ALF_FAR_DECLINED,           /* weighed and not used: its bound > tol/4 (or unknown), its table
+                                   over the cap (forced or not), or dearer than the alternative */
     ALF_FAR_TAKEN,              /* used, within its range: bound <= tol/4, or forced and bound
                                    <= max(tol, 1e-3) */
     ALF_FAR_FORCED_BEYOND       /* used because forced (desc.far_field = 1) although its bound
@@ -295,15 +295,16 @@ typedef enum alf_far_why {
     ALF_FAR_WHY_NONE = 0,
     /* NOT_APPLICABLE, in the order the planner tests them (the first that holds): */
     ALF_FAR_WHY_NO_DISTRIBUTED,   /* no distributed part to tabulate (open axis, pinholes) */
-    ALF_FAR_WHY_OFF,              /* desc.far_field = -1 */
+    ALF_FAR_WHY_OFF,              /* desc.far_field < 0 */
     ALF_FAR_WHY_BRUTE,            /* the brute method: the paper's loop, kept as the reference */
     ALF_FAR_WHY_LEVELS,           /* progressive levels (desc.levels > 1) */
     ALF_FAR_WHY_POINT_SOURCE,     /* a point source: the shortcut is for plane waves */
-    /* DECLINED, by its error: */
+    /* DECLINED, by its error (never when forced): */
     ALF_FAR_WHY_BOUND,            /* far_field_error > tol/4 */
     ALF_FAR_WHY_BOUND_UNKNOWN,    /* t is not known to the planner (far_field_error INFINITY) */
-    ALF_FAR_WHY_BOUND_AT_PEAK,    /* within tol/4 of M0^2, but > tol/4 of the peak of P over the
-                                     receivers, which the built table showed (receivers off the beam) */
+    ALF_FAR_WHY_BOUND_AT_PEAK,    /* within tol/4 relative to M0^2 = (Int |t|)^2, but > tol/4 relative
+                                     to the peak of P over the receivers, which the table (built, then
+                                     dropped) showed: receivers off the beam */
     /* DECLINED, by its cost (far_nodes; all but OVER_CAP only when not forced): */
     ALF_FAR_WHY_OVER_CAP,         /* far_nodes over the node cap (4M) */
     ALF_FAR_WHY_DEARER,           /* its nodes cost more than receiver_count receivers' gathers */
@@ -339,11 +340,13 @@ typedef struct alf_axis_plan {
     int far_field;          /* 1: this axis uses it (far is TAKEN or FORCED_BEYOND) */
     int far_closed_form;    /* 1: P's nodes are (or would be) filled in closed form - the lens's aperture,
                                or slits' and gratings' power spectrum - one evaluation a node; 0: summed
-                               over the samples, a receiver's gather a node. Set where far_field_error is */
-    int far_lens_form;      /* 1: the lens's aperture form at 1/Z - 1/f is used (fresnel_number and
-                               far_field_error are its) */
-    double far_nodes;       /* nodes P's table needs over the receivers' angles (2 guards each end), once the
-                               planner sized it (its cost decides, DECLINED by cost says which); else 0 */
+                               over the samples, a receiver's gather a node. Set wherever far_field_error
+                               is computed (all but far_why NO_DISTRIBUTED and POINT_SOURCE), else 0 */
+    int far_lens_form;      /* 1: the lens's aperture form at 1/Z - 1/f bounds lower and is used
+                               (fresnel_number and far_field_error are its); set like far_closed_form */
+    double far_nodes;       /* nodes P's table needs over the receivers' angles (2 guards each end), sized
+                               once the bound passed or the shortcut was forced (the cost decisions weigh
+                               it); else 0 */
     double far_theta_lo, far_theta_hi; /* rad: the receivers' range of theta (the box's corners within
                                desc.theta_max) that P's table covers; set with far_nodes */
     double fresnel_number;  /* N_F = (D/2)^2 / (lambda Zmin), D the pattern's span about its centre c;
