@@ -341,7 +341,7 @@ typedef struct alf_axis_plan {
     int far_closed_form;    /* 1: P's nodes are (or would be) filled in closed form - the lens's aperture,
                                or slits' and gratings' power spectrum - one evaluation a node; 0: summed
                                over the samples, a receiver's gather a node. Set wherever far_field_error
-                               is computed (all but far_why NO_DISTRIBUTED and POINT_SOURCE), else 0 */
+                               is computed (not for far_why NO_DISTRIBUTED, nor a point source), else 0 */
     int far_lens_form;      /* 1: the lens's aperture form at 1/Z - 1/f bounds lower and is used
                                (fresnel_number and far_field_error are its); set like far_closed_form */
     double far_nodes;       /* nodes P's table needs over the receivers' angles (2 guards each end), sized
