@@ -16,10 +16,27 @@
  *
  * An alf_gather binds an occluder, a source, a wavelength, a method and the
  * receivers' bounding box. At creation the sampling planner chooses samples
- * per axis (and table sizes for ALF_METHOD_TABLE) from that box; the choice
- * and its reasons are readable with alf_gather_plan(). Evaluation is then
- * read-only and thread-safe: call alf_gather_irradiance() from any number of
- * threads on the same gather.
+ * per axis (and table sizes for ALF_METHOD_TABLE) from that box; what it
+ * chose, and why, is data in the alf_plan of alf_gather_get_plan() (its
+ * `reason` says the same in prose, for people). Evaluation is then read-only.
+ *
+ * Usage: Young's slits, irradiance on a screen 1 m away.
+ *
+ *     alf_gather_desc d = {0};   // method 0: ALF_METHOD_AUTO, the planner's
+ *     d.occ = (alf_occluder){.u = {1, 0, 0}, .v = {0, 1, 0},
+ *         .x = {.kind = ALF_TX_SLITS, .width = 35e-6, .count = 2, .separation = 0.2e-3},
+ *         .y = {.kind = ALF_TX_SLITS, .width = 35e-6}};
+ *     d.src = (alf_source){.kind = ALF_SOURCE_PLANE, .dir = {0, 0, 1}};
+ *     d.lambda = 550e-9;
+ *     d.receivers = (alf_box){{-0.01, -0.01, 1.0}, {0.01, 0.01, 1.0}};
+ *     alf_gather *g;
+ *     alf_error err;
+ *     if (alf_gather_create(&d, &g, &err)) return fprintf(stderr, "%s\n", err.msg), 1;
+ *     double I = alf_gather_irradiance_local(g, 1e-3, 0.0, 1.0);   // X = 1 mm
+ *     alf_gather_destroy(g);
+ *
+ * Build: cc app.c -lalf -lfftw3 -lm -fopenmp, or after `make install`
+ * (#include <alf/alf.h>) cc app.c $(pkg-config --cflags --libs alf).
  *
  * Irradiance is relative to the illumination's irradiance at the occluder:
  * 1 everywhere for a plane wave and no occluder; (zs/(zs+Z))^2 for a point
@@ -27,11 +44,35 @@
  *
  * Ownership: *_create returns an object the caller owns and frees with the
  * matching *_destroy (NULL is accepted). Pointers passed in descs are borrowed
- * for the duration of the call only; objects copy what they keep.
+ * for the duration of the call only; objects copy what they keep. Pointers an
+ * accessor returns stay owned by the object and valid until it is destroyed.
  *
  * Errors: functions that can fail return alf_result and, when err is not
- * NULL, fill err->msg with a sentence naming the bad parameter and its value.
- * There is no global error state.
+ * NULL, fill err->msg with a sentence naming the bad parameter and its value;
+ * a NULL pointer where an object or a result is needed is ALF_ERR_PARAM.
+ * Accessors and evaluations that cannot return a code take a NULL object as
+ * an empty one and return 0 (or NULL). There is no global error state.
+ *
+ * Threading: no function here keeps global state of its own (FFTW's
+ * planner, below, is the exception), and each entry says whether it is
+ * thread-safe (peers.h says the same of its own):
+ *   - "Thread-safe": any number of threads may call it at once, on the same
+ *     objects (it only reads them) - every evaluation of a gather or a
+ *     transformer, every accessor, the Fourier-optics reference.
+ *   - "Thread-safe on distinct ...": it writes its object or result, so two
+ *     threads must not pass the same one (creation, alf_box_settle, the
+ *     colour conversions' outputs).
+ *   - A destroy must not run while another thread still uses the object.
+ *   - alf_transformer_create_sampled is NOT thread-safe: it calls FFTW's
+ *     planner (fftw_plan_dft_1d, fftw_destroy_plan), which is not. Do not
+ *     create sampled transformers from several threads at once, nor while
+ *     other code plans FFTW (alf_asm_create/destroy of peers.h, or yours).
+ * OpenMP runs inside alf_gather_create (a parallel loop over the nodes of
+ * each X x 1/Z table and of each far-field table) and alf_spectrum_choose
+ * (a parallel loop over wavelengths, each creating gathers); nothing else
+ * here starts threads. Called from inside a parallel region, these nested
+ * loops run on the calling thread unless nesting is enabled. Results never
+ * depend on the number of threads: each value is computed by one thread.
  */
 #ifndef ALF_H
 #define ALF_H
@@ -57,6 +98,7 @@ typedef struct alf_error {
     char msg[256];
 } alf_error;
 
+/* A static string for r ("ok", "invalid parameter", ...). Thread-safe. */
 const char *alf_result_str(alf_result r);
 
 /* ----------------------------------------------------------- transformers */
@@ -113,24 +155,38 @@ typedef struct alf_point_term { double x, amp, freq; } alf_point_term;
 
 typedef struct alf_transformer alf_transformer;
 
+/* A closed-form transformer for one wavelength (m). *out is NULL on an
+ * error. Thread-safe on distinct out. */
 alf_result alf_transformer_create(const alf_tx_desc *desc, double lambda,
                                   alf_transformer **out, alf_error *err);
+/* The tabulated transformer of a sampled t (alf_sampled_desc). NOT
+ * thread-safe: it plans its FFT with FFTW, whose planner is not (see
+ * Threading above). */
 alf_result alf_transformer_create_sampled(const alf_sampled_desc *desc, double lambda,
                                           alf_transformer **out, alf_error *err);
+/* NULL accepted. Not while another thread uses t. */
 void alf_transformer_destroy(alf_transformer *t);
 
-/* Distributed part T(x, theta) (units of length); point terms excluded. */
+/* Distributed part T(x, theta) (units of length); point terms excluded.
+ * NULL t: 0. Thread-safe. */
 double alf_transformer_eval(const alf_transformer *t, double x, double theta);
+/* NULL t: ALF_TX_OPEN. Thread-safe. */
 alf_tx_kind alf_transformer_kind(const alf_transformer *t);
-/* Disjoint sorted intervals outside which the distributed part is zero. */
+/* Disjoint sorted intervals outside which the distributed part is zero: their
+ * count, *iv (if iv is not NULL) pointing at them, owned by t. NULL t: 0 and
+ * *iv = NULL. Thread-safe. */
 int alf_transformer_support(const alf_transformer *t, const alf_interval **iv);
+/* The point terms, the same way. Thread-safe. */
 int alf_transformer_points(const alf_transformer *t, const alf_point_term **pt);
-/* Fills info for ALF_TX_SAMPLED; returns ALF_ERR_PARAM for other kinds. */
-alf_result alf_transformer_table_info(const alf_transformer *t, alf_table_info *info);
+/* Fills info for ALF_TX_SAMPLED; ALF_ERR_PARAM for other kinds or a NULL
+ * argument. Thread-safe. */
+alf_result alf_transformer_get_table_info(const alf_transformer *t, alf_table_info *info);
 /* Upper bound of the local frequency (cycles per metre) along x of
- * T(x, theta(x)) where |theta| <= theta_max and dtheta/dx = slope. */
+ * T(x, theta(x)) where |theta| <= theta_max and dtheta/dx = slope. NULL t: 0.
+ * Thread-safe. */
 double alf_transformer_local_freq(const alf_transformer *t, double theta_max, double slope);
-/* Span of the whole pattern (m): distance between the outermost edges. */
+/* Span of the whole pattern (m): distance between the outermost edges.
+ * NULL t: 0. Thread-safe. */
 double alf_transformer_span(const alf_transformer *t);
 
 /* ---------------------------------------------------------------- sources */
@@ -145,14 +201,22 @@ typedef struct alf_source {
 
 /* ---------------------------------------------------------------- gather */
 
+/* How a gather evaluates. 0 is the planner's choice, so that a zeroed desc
+ * never runs the O(M^2) loop. */
 typedef enum alf_method {
-    ALF_METHOD_BRUTE = 0,   /* the paper's 2D loop over all occluder samples */
-    ALF_METHOD_SEPARABLE,   /* Ix(X, Z) Iy(Y, Z), each an O(M) sum */
-    ALF_METHOD_TABLE        /* Ix, Iy tabulated over the receivers' X, Y and Z */
+    ALF_METHOD_AUTO = 0,    /* the planner's choice: runs as TABLE, which already uses direct sums on an
+                               axis whose table is over the cap or dearer than its receivers, and the
+                               far field where that applies; alf_plan.method says TABLE */
+    ALF_METHOD_BRUTE,       /* the paper's 2D loop over all occluder samples, O(Mx My) a receiver */
+    ALF_METHOD_SEPARABLE,   /* Ix(X, Z) Iy(Y, Z), each an O(M) sum (or the far field's table) */
+    ALF_METHOD_TABLE        /* Ix, Iy tabulated over the receivers' X, Y and Z (or the far field's table) */
 } alf_method;
 
+/* "auto", "brute", "separable", "table"; "?" for a value out of range.
+ * Thread-safe. */
 const char *alf_method_name(alf_method m);
-/* Parses "brute", "separable", "table"; returns -1 if unknown. */
+/* Parses "auto", "brute", "separable", "table"; returns -1 if unknown or NULL.
+ * Thread-safe. */
 int alf_method_parse(const char *s);
 
 typedef struct alf_occluder {
@@ -162,7 +226,8 @@ typedef struct alf_occluder {
 } alf_occluder;
 
 /* The occluder's orthonormal frame: u normalised, v made orthogonal to it,
- * n = u x v (the way light travels through it). */
+ * n = u x v (the way light travels through it). Thread-safe on distinct
+ * u, v, n. */
 alf_result alf_occluder_frame(const alf_occluder *occ, double u[3], double v[3], double n[3], alf_error *err);
 
 /* Axis-aligned box in the occluder frame (X, Y, Z), Z > 0 downstream. */
@@ -173,14 +238,15 @@ typedef struct alf_box { double lo[3], hi[3]; } alf_box;
  * snaps it outward to a grid of a power of two near an eighth of the extent
  * (a quarter of lo for Z): receivers that move a little give the same box,
  * so a plan made for the box before still serves (a renderer can keep it, and
- * the result does not depend on whether it did). */
+ * the result does not depend on whether it did). NULL: nothing. Thread-safe
+ * on distinct boxes. */
 void alf_box_settle(alf_box *b);
 
 typedef struct alf_gather_desc {
     alf_occluder occ;
     alf_source src;
     double lambda;          /* m */
-    alf_method method;
+    alf_method method;      /* 0 (ALF_METHOD_AUTO): the planner's */
     int samples;            /* per axis, forced; 0: the planner's choice */
     double tol;             /* target error relative to peak; 0: 1e-4 */
     alf_box receivers;      /* where irradiance will be asked for */
@@ -198,6 +264,54 @@ typedef struct alf_gather_desc {
                                plan says so), -1: never */
 } alf_gather_desc;
 
+/* How an axis's X x 1/Z table was decided (alf_axis_plan.table). */
+typedef enum alf_table_status {
+    ALF_TABLE_NOT_ASKED = 0,  /* the method run is BRUTE or SEPARABLE: no table considered */
+    ALF_TABLE_BUILT,          /* built, table_n x table_nz nodes, read by Catmull-Rom */
+    ALF_TABLE_OPEN,           /* nothing to tabulate (an open axis: no distributed part and no point
+                                 terms): the factor is exact */
+    ALF_TABLE_OVER_CAP,       /* table_need_n x table_need_nz is over the node cap (4M = 4 * 1024 * 1024
+                                 nodes an axis): direct sums used */
+    ALF_TABLE_DEARER,         /* more nodes than receiver_count receivers (a node costs one receiver's
+                                 gather): direct sums used */
+    ALF_TABLE_FAR_FIELD       /* the axis uses the far field instead (far is TAKEN or FORCED_BEYOND) */
+} alf_table_status;
+
+/* Whether an axis uses the far-field shortcut (alf_axis_plan.far); why not
+ * is in alf_axis_plan.far_why. */
+typedef enum alf_far_status {
+    ALF_FAR_NOT_APPLICABLE = 0, /* not for this gather or axis: brute method, levels, point source,
+                                   no distributed part, or desc.far_field = -1 */
+    ALF_FAR_DECLINED,           /* weighed and not used: its bound > tol/4 (or unknown), its table
+                                   over the cap (forced or not), or dearer than the alternative */
+    ALF_FAR_TAKEN,              /* used, within its range: bound <= tol/4, or forced and bound
+                                   <= max(tol, 1e-3) */
+    ALF_FAR_FORCED_BEYOND       /* used because forced (desc.far_field = 1) although its bound
+                                   > max(tol, 1e-3); alf_plan.far_field_beyond is set */
+} alf_far_status;
+
+/* Why an axis does not use the far field; ALF_FAR_WHY_NONE where it does. */
+typedef enum alf_far_why {
+    ALF_FAR_WHY_NONE = 0,
+    /* NOT_APPLICABLE, in the order the planner tests them (the first that holds): */
+    ALF_FAR_WHY_NO_DISTRIBUTED,   /* no distributed part to tabulate (open axis, pinholes) */
+    ALF_FAR_WHY_OFF,              /* desc.far_field < 0 */
+    ALF_FAR_WHY_BRUTE,            /* the brute method: the paper's loop, kept as the reference */
+    ALF_FAR_WHY_LEVELS,           /* progressive levels (desc.levels > 1) */
+    ALF_FAR_WHY_POINT_SOURCE,     /* a point source: the shortcut is for plane waves */
+    /* DECLINED, by its error (never when forced): */
+    ALF_FAR_WHY_BOUND,            /* far_field_error > tol/4 */
+    ALF_FAR_WHY_BOUND_UNKNOWN,    /* t is not known to the planner (far_field_error INFINITY) */
+    ALF_FAR_WHY_BOUND_AT_PEAK,    /* within tol/4 relative to M0^2 = (Int |t|)^2, but > tol/4 relative
+                                     to the peak of P over the receivers, which the table (built, then
+                                     dropped) showed: receivers off the beam */
+    /* DECLINED, by its cost (far_nodes; all but OVER_CAP only when not forced): */
+    ALF_FAR_WHY_OVER_CAP,         /* far_nodes over the node cap (4M) */
+    ALF_FAR_WHY_DEARER,           /* its nodes cost more than receiver_count receivers' gathers */
+    ALF_FAR_WHY_DEARER_UNCOUNTED, /* separable, receiver_count 0: more than 8192 receivers' gathers */
+    ALF_FAR_WHY_TABLE_CHEAPER     /* TABLE: the X x 1/Z table (table_need_n x table_need_nz) costs no more */
+} alf_far_why;
+
 /* The planner's choice for one axis. */
 typedef struct alf_axis_plan {
     int samples;            /* occluder samples used along this axis */
@@ -205,53 +319,92 @@ typedef struct alf_axis_plan {
     double fmax;            /* estimated local frequency, cycles per metre */
     int intervals;          /* support intervals sampled */
     int points;             /* point terms evaluated directly */
-    int table_n, table_nz;  /* ALF_METHOD_TABLE: nodes along X (or Y) and along 1/Z;
-                               far field: nodes along theta, and 1 */
     double probe_error;     /* the rule's error estimated at probe receivers, relative to peak (planner's count) */
+    alf_table_status table; /* the X x 1/Z table's fate (NOT_ASKED unless the method is TABLE) */
+    int table_n, table_nz;  /* nodes read at evaluation: the X x 1/Z table's along X (or Y) and along
+                               1/Z (table BUILT); the far field's along theta, and 1 (far TAKEN or
+                               FORCED_BEYOND); else 0 */
+    long table_need_n, table_need_nz; /* the X x 1/Z table the planner sized, built or not (the sizes
+                               OVER_CAP, DEARER and FAR_WHY_TABLE_CHEAPER compare); 0 where none was sized */
     /* Far field (Fraunhofer): with a plane wave at theta0, Ix = P((X - c)/Z - theta0) / (lambda Z),
      * P(theta) = Int T(x, theta) dx (the power spectrum of t) tabulated once over the receivers'
      * angles, O(1) a receiver. Chosen where far_field_error <= tol/4, for the separable and
      * table methods (never brute), one level, plane waves, axes with a distributed part.
-     * Slits and gratings fill P in closed form (their power spectrum, exact; the reason says
-     * "closed form"), other transformers by the midpoint sum over the axis's samples.
+     * Slits and gratings fill P in closed form (their power spectrum, exact: far_closed_form),
+     * other transformers by the midpoint sum over the axis's samples.
      * Behind a lens (where it bounds lower) the lens's chirp cancels against propagation's:
      * P is the bare aperture's a^2 sinc^2(a theta/lambda), 1/Z becomes 1/Z - 1/f, and at the
-     * focal plane Z = f it is exact (bound 0), the reason saying "the lens's aperture". */
-    int far_field;          /* 1: this axis uses it */
+     * focal plane Z = f it is exact (bound 0): far_lens_form. */
+    alf_far_status far;
+    alf_far_why far_why;
+    int far_field;          /* 1: this axis uses it (far is TAKEN or FORCED_BEYOND) */
+    int far_closed_form;    /* 1: P's nodes are (or would be) filled in closed form - the lens's aperture,
+                               or slits' and gratings' power spectrum - one evaluation a node; 0: summed
+                               over the samples, a receiver's gather a node. Set wherever far_field_error
+                               is computed (not for far_why NO_DISTRIBUTED, nor a point source), else 0 */
+    int far_lens_form;      /* 1: the lens's aperture form at 1/Z - 1/f bounds lower and is used
+                               (fresnel_number and far_field_error are its); set like far_closed_form */
+    double far_nodes;       /* nodes P's table needs over the receivers' angles (2 guards each end), sized
+                               once the bound passed or the shortcut was forced (the cost decisions weigh
+                               it); else 0 */
+    double far_theta_lo, far_theta_hi; /* rad: the receivers' range of theta (the box's corners within
+                               desc.theta_max) that P's table covers; set with far_nodes */
     double fresnel_number;  /* N_F = (D/2)^2 / (lambda Zmin), D the pattern's span about its centre c;
-                               a lens's aperture form: (D/2)^2 max |1/Z - 1/f| / lambda over the box */
+                               a lens's aperture form: (D/2)^2 max |1/Z - 1/f| / lambda over the box.
+                               0 where there is no distributed part */
     double far_field_error; /* bound on the shortcut's error at the worst Z, relative to the peak over the
                                receivers (plane waves; INFINITY where t is not known to the planner,
-                               a sampled or borrowed transformer; 0 for a point source) */
+                               a sampled or borrowed transformer; 0 for a point source or no
+                               distributed part, where it is not computed) */
 } alf_axis_plan;
 
 typedef struct alf_plan {
     alf_axis_plan x, y;
+    alf_method method;      /* the method the gather runs: desc.method, AUTO resolved to TABLE (never AUTO) */
+    alf_method requested;   /* desc.method as given (may be AUTO) */
+    double tol;             /* the target used: desc.tol, or 1e-4 where that is 0 */
+    int samples_forced;     /* 1: desc.samples fixed the counts (undersampled says whether below the
+                               criterion); 0: the planner's, Nyquist x margin checked at probe receivers */
     int undersampled;       /* a forced sample count below the criterion */
+    int far_field_forced;   /* desc.far_field > 0: the shortcut wherever it applies, its bound aside
+                               (the cap on its table still holds) */
+    int point_source;       /* lit by a point source: no far field (fresnel_number still set) */
+    long receiver_count;    /* desc.receiver_count (0: unknown), what table costs were weighed against */
     double max_angle;       /* rad, largest receiver angle from the occluder's axis */
-    double paraxial_limit;  /* rad, angle beyond which the paraxial model errs more than tol */
+    double paraxial_limit;  /* rad, angle beyond which the paraxial model errs more than max(tol, 1e-3) */
     double paraxial_error;  /* the model's estimate of the paraxial error over the receivers, /peak */
     int beyond_paraxial;    /* paraxial_error > max(tol, 1e-3) */
-    int far_field_beyond;   /* a forced far field whose far_field_error > max(tol, 1e-3) */
-    char reason[1024];      /* one line: what was chosen and why */
+    int far_field_beyond;   /* a forced far field whose far_field_error > max(tol, 1e-3) (an axis's far
+                               is ALF_FAR_FORCED_BEYOND) */
+    char reason[1024];      /* one line of prose, written from the fields above: what was chosen and why.
+                               For people; test the fields */
 } alf_plan;
 
 typedef struct alf_gather alf_gather;
 
+/* Plans and builds a gather (tables included: the expensive part). *out is
+ * NULL on an error. Thread-safe on distinct out (alf_spectrum_choose creates
+ * gathers from several threads at once); runs OpenMP loops over table nodes. */
 alf_result alf_gather_create(const alf_gather_desc *desc, alf_gather **out, alf_error *err);
+/* NULL accepted. Not while another thread uses g. */
 void alf_gather_destroy(alf_gather *g);
-const alf_plan *alf_gather_plan(const alf_gather *g);
+/* The plan, owned by g (NULL for a NULL g). Thread-safe. */
+const alf_plan *alf_gather_get_plan(const alf_gather *g);
 
-/* Irradiance at a point in the occluder frame; 0 for Z <= 0. Thread-safe. */
+/* Irradiance at a point in the occluder frame; 0 for Z <= 0 or a NULL g.
+ * Thread-safe. */
 double alf_gather_irradiance_local(const alf_gather *g, double X, double Y, double Z);
-/* The same at a world position. */
+/* The same at a world position; 0 for a NULL g or pos. Thread-safe. */
 double alf_gather_irradiance(const alf_gather *g, const double pos[3]);
-/* Checked: rejects NaN and Z <= 0 (receiver behind the occluder). */
+/* Checked: rejects NaN and Z <= 0 (receiver behind the occluder), and a NULL
+ * g or out. Thread-safe on distinct out. */
 alf_result alf_gather_eval_local(const alf_gather *g, double X, double Y, double Z,
                                  double *out, alf_error *err);
-/* World point -> occluder frame. */
+/* World point -> occluder frame; (0, 0, 0) for a NULL g or pos, nothing for
+ * a NULL local. Thread-safe on distinct local. */
 void alf_gather_to_local(const alf_gather *g, const double pos[3], double local[3]);
-/* Flatland factors: Ix(X, Z) and Iy(Y, Z), so that I = Ix Iy. */
+/* Flatland factors: Ix(X, Z) and Iy(Y, Z), so that I = Ix Iy (axis 0: x,
+ * else y); 0 for a NULL g. Thread-safe. */
 double alf_gather_axis(const alf_gather *g, int axis, double X, double Z);
 
 /* Progressive refinement, per axis. The distributed samples fall into
@@ -260,24 +413,27 @@ double alf_gather_axis(const alf_gather *g, int axis, double X, double Z);
  * for levels 0, 1, ... k-1 in that order (in double) and the point terms once;
  * alf_gather_axis_partial(k, acc, points) is then the midpoint-rule gather on
  * the level-(k-1) grid, and for k = levels it equals alf_gather_axis to the
- * bit (separable method). Thread-safe like every evaluation. */
+ * bit (separable method). All five return 0 for a NULL g. Thread-safe like
+ * every evaluation. */
 int alf_gather_levels(const alf_gather *g);
 int alf_gather_level_samples(const alf_gather *g, int axis, int level);
 double alf_gather_axis_level(const alf_gather *g, int axis, int level, double X, double Z);
 double alf_gather_axis_points(const alf_gather *g, int axis, double X, double Z);
 double alf_gather_axis_partial(const alf_gather *g, int axis, int levels_done, double acc, double points, double Z);
 
-/* Samples per axis that the criterion of physics.md section 5 asks for. */
+/* Samples per axis that the criterion of physics.md section 5 asks for; 0
+ * for a NULL t. Thread-safe. */
 int alf_plan_samples(const alf_transformer *t, double lambda, double fmax, double margin);
 /* The planner's model of the paraxial model's error against
  * Rayleigh-Sommerfeld, relative to peak, for an occluder of span D whose
  * narrowest opening is `feature` (0: none), at `angle` (rad) between the
  * receiver and the occluder, of which `outside` lies outside the geometric
  * beam (in the far zone both are the receiver's angle); and its inverse, the
- * far-zone limit angle for a tolerance. */
+ * far-zone limit angle for a tolerance. Thread-safe. */
 double alf_paraxial_error_model(double span, double feature, double lambda, double angle, double outside);
 double alf_paraxial_limit(double span, double feature, double lambda, double tol);
-/* Narrowest opening of a transformer's pattern (m), 0 if none. */
+/* Narrowest opening of a transformer's pattern (m), 0 if none or t is NULL.
+ * Thread-safe. */
 double alf_transformer_feature(const alf_transformer *t);
 
 /* --------------------------------------------------------------- spectrum */
@@ -293,16 +449,23 @@ typedef struct alf_spectrum {
 } alf_spectrum;
 
 /* n == 1: one wavelength lo_nm (hi_nm ignored), grey weights.
- * n > 1: n wavelengths at the centres of equal bins over [lo_nm, hi_nm]. */
+ * n > 1: n wavelengths at the centres of equal bins over [lo_nm, hi_nm].
+ * A NULL s is ALF_ERR_PARAM. Thread-safe on distinct s. */
 alf_result alf_spectrum_make(alf_spectrum *s, int n, double lo_nm, double hi_nm, alf_error *err);
+/* rgb = sum_i weight[i] irradiance[i] (s->n irradiances). The colour
+ * functions here take no NULL: every array must be given. Thread-safe on
+ * distinct rgb. */
 void alf_spectrum_resolve(const alf_spectrum *s, const double *irradiance, double rgb[3]);
-/* CIE 1931 2-degree colour matching functions, Wyman-Sloan-Shirley fit. */
+/* CIE 1931 2-degree colour matching functions, Wyman-Sloan-Shirley fit.
+ * Thread-safe on distinct xyz. */
 void alf_cie_xyz(double lambda_nm, double xyz[3]);
+/* CIE XYZ <-> linear sRGB (D65). Thread-safe on distinct outputs. */
 void alf_xyz_to_linear_srgb(const double xyz[3], double rgb[3]);
 void alf_linear_srgb_to_xyz(const double rgb[3], double xyz[3]);
-/* sRGB transfer curve, linear [0, 1] -> encoded [0, 1]. */
+/* sRGB transfer curve, linear [0, 1] -> encoded [0, 1]. Thread-safe. */
 double alf_srgb_encode(double linear);
-/* CIE 1976 L*a*b* colour difference of two linear sRGB colours (D65 white). */
+/* CIE 1976 L*a*b* colour difference of two linear sRGB colours (D65 white).
+ * Thread-safe. */
 double alf_delta_e76(const double rgb_a[3], const double rgb_b[3]);
 
 /* How many wavelengths white light needs at some receivers: the colour
@@ -328,6 +491,7 @@ typedef struct alf_spectrum_choice {
     int tried[12];                  /* counts tested, ascending */
     double delta_e[12];             /* worst CIE76 Delta E over the probe receivers of each count against the reference */
     double delta_e_7;               /* 7 against 31, always reported (NaN if 7 cannot be white-balanced) */
+    double delta_e_check;           /* when no count below 31 passes: 31 against 61 (else NaN) */
     double max_delta_e;             /* the threshold used */
     int probes;                     /* probe receivers evaluated */
     char reason[256];               /* one line: chose n because ... */
@@ -336,9 +500,10 @@ typedef struct alf_spectrum_choice {
 /* d: occluder, source, receivers box, tol, samples and theta_max as for a
  * gather; d->lambda, method and levels are ignored; d->tx and d->ty must be
  * NULL (transformers are per wavelength). max_delta_e <= 0: 2.3, one
- * just-noticeable difference. On an error *out is left as it was. Costs
- * 137 separable gathers (198 when 31 is chosen), each at the probes' X and
- * Y: Young's 200 mm screen about 1 s. */
+ * just-noticeable difference. On an error *out is left as it was; a NULL d
+ * or out is ALF_ERR_PARAM. Costs 137 separable gathers (198 when 31 is
+ * chosen), each at the probes' X and Y: Young's 200 mm screen about 1 s.
+ * Runs an OpenMP loop over wavelengths. Thread-safe on distinct out. */
 alf_result alf_spectrum_choose(const alf_gather_desc *d, double lo_nm, double hi_nm, double max_delta_e,
                                alf_spectrum_choice *out, alf_error *err);
 
@@ -420,14 +585,16 @@ alf_result alf_edge_response(const alf_gather_desc *d, const alf_gather *g, doub
 /* -------------------------------------------------- Fourier-optics reference
  * Written independently of the ALF path, to validate it. */
 
-/* Fresnel integrals C(x) = int_0^x cos(pi t^2/2) dt, S likewise; |error| <= 1e-9. */
+/* Fresnel integrals C(x) = int_0^x cos(pi t^2/2) dt, S likewise; |error| <= 1e-9.
+ * A NULL c or s is not written. Thread-safe on distinct c, s. */
 void alf_fresnel(double x, double *c, double *s);
 
 typedef struct alf_slit { double center, width; } alf_slit;   /* m */
 
 /* Paraxial irradiance along one axis behind a set of slits, by Fresnel
  * integrals (physics.md section 6). zs <= 0 means a plane wave with angle
- * theta0; otherwise a point source at (xs, -zs). */
+ * theta0; otherwise a point source at (xs, -zs). 0 for NULL slits.
+ * Thread-safe. */
 double alf_ref_slits_1d(const alf_slit *slits, int n, double lambda, double Z,
                         double xs, double zs, double theta0, double X);
 
@@ -435,7 +602,8 @@ double alf_ref_slits_1d(const alf_slit *slits, int n, double lambda, double Z,
  * (centre cx, cy; sizes wx, wy), lit by a plane wave at normal incidence
  * (zs <= 0) or a point source at (xs, ys, -zs) with unit irradiance at the
  * occluder. Returns |U|^2 at (X, Y, Z). `per_rad` quadrature nodes per radian
- * of phase change (0: 4); the nodes are Gauss-Legendre within sub-cells. */
+ * of phase change (0: 4); the nodes are Gauss-Legendre within sub-cells.
+ * 0 for NULL rects. Thread-safe. */
 typedef struct alf_rect2 { double cx, cy, wx, wy; } alf_rect2;
 double alf_ref_rs(const alf_rect2 *rects, int n, double lambda,
                   double xs, double ys, double zs,

@@ -487,7 +487,7 @@ void alf_effect_get_info(const alf_effect *e, alf_effect_info *dest)
     dest->theta_max[0] = e->theta_max[0], dest->theta_max[1] = e->theta_max[1];
     dest->receiver_count = e->receiver_count;
     const alf_gather *g = alf_gather_set_get(e->set, 0);
-    if (g) dest->plan = *alf_gather_plan(g);
+    if (g) dest->plan = *alf_gather_get_plan(g);
 }
 
 int alf_effect_nwavelengths(const alf_effect *e) { return e ? e->spec.n : 0; }
@@ -545,7 +545,7 @@ double alf_effect_footprint(const alf_effect *e, int l, const double loc[3], con
     *fringe_px = INFINITY;
     n[0] = n[1] = 0;
     if (!g) return point;
-    const alf_plan *pl = alf_gather_plan(g);
+    const alf_plan *pl = alf_gather_get_plan(g);
     double lambda = e->spec.lambda[l];
     for (int c = 0; c < 2; c++) {
         /* with a table a point costs O(1); without, a whole gather: then a

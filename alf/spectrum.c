@@ -344,6 +344,7 @@ alf_result alf_spectrum_choose_probes(const alf_colour_probes *p, double lo_nm, 
         to_lab(rgb, n, scale, lab);
         check_de = worst_delta(ref, n, scale, lab);
     }
+    c.delta_e_check = check_de;
     choice_reason(&c, thr, check_de, skipped, lo_nm, hi_nm);
     *out = c;
 done:

@@ -91,7 +91,7 @@ int cli_method(const char *prog, const char *s, int *out)
 {
     int m = alf_method_parse(s);
     if (m < 0) {
-        cli_fail(prog, "--method must be brute, separable or table, got '%s'", s);
+        cli_fail(prog, "--method must be auto, brute, separable or table, got '%s'", s);
         return 0;
     }
     *out = m;

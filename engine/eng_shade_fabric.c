@@ -53,7 +53,7 @@ static eng_result fabric_prepare(eng_renderer *r, const eng_scene *s, eng_frame 
     alf_error ae;
     if (alf_gather_set_update(r->fabric, d, nl, &f->gathers_reused, &f->gathers_planned, &ae))
         return eng_fail_alf(err, &ae, "%s", s->name);
-    f->plan = *alf_gather_plan(alf_gather_set_get(r->fabric, 0));
+    f->plan = *alf_gather_get_plan(alf_gather_set_get(r->fabric, 0));
     size_t per = (size_t)nL * nl;
     if (!eng_grow((void **)&r->fabric_fx, &r->fabric_nx, per * (size_t)w, sizeof *r->fabric_fx) ||
         !eng_grow((void **)&r->fabric_fy, &r->fabric_ny, per * (size_t)h, sizeof *r->fabric_fy))

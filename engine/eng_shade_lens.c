@@ -35,7 +35,7 @@ static eng_result lens_prepare(eng_renderer *r, const eng_scene *s, eng_frame *f
     if (!row) return eng_fail(err, ENG_ERR_ALLOC, "lens: out of memory");
     eng_result e = edge_rows(s, &s->spectrum, r->lens, r->lens_desc, w, row, &f->gathers_reused, &f->gathers_planned, err);
     if (!e) {
-        f->plan = *alf_gather_plan(alf_gather_set_get(r->lens, 0));
+        f->plan = *alf_gather_get_plan(alf_gather_set_get(r->lens, 0));
         for (int l = 0; l < nl; l++)
             for (int i = 0; i < w; i++) f->irr[(size_t)i * nl + l] = (float)row[(size_t)l * w + i];
     }

@@ -42,6 +42,7 @@ eng_result eng_scene_plan_wavelengths(eng_scene *s, double max_delta_e, alf_spec
     memset(&c, 0, sizeof c);
     c.n = s->spectrum.n;
     c.max_delta_e = max_delta_e > 0 ? max_delta_e : 2.3;
+    c.delta_e_7 = c.delta_e_check = NAN;
     if ((r = eng_scene_check(s, err))) return r;
     if (!s->spectrum_auto || !s->has_occluder) {
         snprintf(c.reason, sizeof c.reason, "%d wavelength%s, as the scene sets", c.n, c.n == 1 ? "" : "s");

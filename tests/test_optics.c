@@ -112,7 +112,7 @@ static double lut_vs_analytic(const alf_slit *slits, int ns, double dx, double l
         exit(1);
     }
     alf_table_info info;
-    alf_transformer_table_info(tr, &info);
+    alf_transformer_get_table_info(tr, &info);
     double maxerr = 0, peak = 0;
     for (int i = 0; i < info.nx; i++) {
         double x = info.x0 + i * info.dx;
@@ -190,7 +190,7 @@ static void test_normalisation(void)
     set_box(&d, -0.1, 0.1, -0.1, 0.1, 0.01, 10.0);
     double worst = 0;
     for (int m = 0; m < 3; m++) {
-        d.method = (alf_method)m;
+        d.method = (alf_method)(ALF_METHOD_BRUTE + m);
         alf_gather *g = make(&d);
         for (int i = 0; i < 4; i++) worst = fmax(worst, fabs(alf_gather_irradiance_local(g, pts[i][0], pts[i][1], pts[i][2]) - 1));
         alf_gather_destroy(g);
@@ -202,7 +202,7 @@ static void test_normalisation(void)
     d.src.pos[2] = -0.5;
     worst = 0;
     for (int m = 0; m < 3; m++) {
-        d.method = (alf_method)m;
+        d.method = (alf_method)(ALF_METHOD_BRUTE + m);
         alf_gather *g = make(&d);
         for (int i = 0; i < 4; i++) {
             double want = pow(0.5 / (0.5 + pts[i][2]), 2);
@@ -230,7 +230,7 @@ static void test_fig11(void)
         if (k == 20) ref20 = ref;
         sum += fabs(alf_gather_irradiance_local(g, 0, 0, Z) - ref) / ref;
     }
-    printf("     planner: %s\n", alf_gather_plan(g)->reason);
+    printf("     planner: %s\n", alf_gather_get_plan(g)->reason);
     check_le("3a Fig.11 centre 10-30 mm: mean rel. error", sum / 41, 1e-5);
     /* the reference itself at 10 and 20 mm: 4 (C^2 + S^2)^2 in mpmath at
      * 40 digits (test_reference.c has the recipe) */
@@ -260,7 +260,7 @@ static void test_young(void)
         peak = fmax(peak, ref);
         maxerr = fmax(maxerr, fabs(got - ref));
     }
-    printf("     planner: %s\n", alf_gather_plan(g)->reason);
+    printf("     planner: %s\n", alf_gather_get_plan(g)->reason);
     check_le("4a Young's profile +-100 mm: max error / peak", maxerr / peak, 1e-3);
     /* Fringe period from the dark fringes: the envelope leaves zeros where
      * they are, so zero k sits at (k + 1/2) lambda Z / d. */
@@ -328,7 +328,7 @@ static void test_methods(void)
     d.far_field = -1;
     alf_gather *g[3];
     for (int m = 0; m < 3; m++) {
-        d.method = (alf_method)m;
+        d.method = (alf_method)(ALF_METHOD_BRUTE + m);
         g[m] = make(&d);
     }
     double bs = 0, ts = 0, peak = 0;
@@ -343,7 +343,7 @@ static void test_methods(void)
     }
     check_le("6a brute vs separable: max relative difference", bs, 1e-10);
     check_le("6b table vs separable: max difference / peak", ts / peak, 1e-4);
-    printf("     table plan: %s\n", alf_gather_plan(g[2])->reason);
+    printf("     table plan: %s\n", alf_gather_get_plan(g[2])->reason);
     for (int m = 0; m < 3; m++) alf_gather_destroy(g[m]);
 }
 
@@ -413,7 +413,7 @@ static void test_grating(void)
         }
         worst_pos = fmax(worst_pos, fabs(best / (q * xq) - 1));
     }
-    printf("     planner: %s\n", alf_gather_plan(g)->reason);
+    printf("     planner: %s\n", alf_gather_get_plan(g)->reason);
     check_le("8a binary grating orders 1-3: |Iq/I0 - sinc^2(aq)| / sinc^2", worst, 1e-2);
     check_le("8b order angle vs q lambda / p: rel. error", worst_pos, 1e-2);
     alf_gather_destroy(g);
@@ -438,7 +438,7 @@ static void test_lens(void)
     }
     axis_ctx c = {g, f};
     double zero = golden_min(axis_at, &c, 0.8 * z0, 1.2 * z0);
-    printf("     planner: %s\n", alf_gather_plan(g)->reason);
+    printf("     planner: %s\n", alf_gather_get_plan(g)->reason);
     check_le("9a lens focal plane vs Fraunhofer sinc^2: error / peak", maxerr / pk, 1e-2);
     check_le("9b first zero vs lambda f / A: rel. error", fabs(zero / z0 - 1), 1e-2);
     alf_gather_destroy(g);
@@ -463,8 +463,8 @@ static void test_planner(void)
             peak = fmax(peak, ref);
             maxerr = fmax(maxerr, fabs(alf_gather_axis(g, 0, X, Z) - ref));
         }
-        printf("     Z = %7.3f m: %6d samples, error / peak %.2e\n", Z, alf_gather_plan(g)->x.samples, maxerr / peak);
-        if (maxerr / peak > worst) worst = maxerr / peak, worst_samples = alf_gather_plan(g)->x.samples;
+        printf("     Z = %7.3f m: %6d samples, error / peak %.2e\n", Z, alf_gather_get_plan(g)->x.samples, maxerr / peak);
+        if (maxerr / peak > worst) worst = maxerr / peak, worst_samples = alf_gather_get_plan(g)->x.samples;
         alf_gather_destroy(g);
     }
     (void)worst_samples;
@@ -475,7 +475,7 @@ static void test_planner(void)
     alf_gather_desc d = desc_rect(A, A, lambda);
     set_box(&d, -half, half, 0, 0, Z, Z);
     alf_gather *g = make(&d);
-    int nyq = alf_gather_plan(g)->x.nyquist;
+    int nyq = alf_gather_get_plan(g)->x.nyquist;
     alf_gather_destroy(g);
     d.samples = nyq / 4;
     g = make(&d);
@@ -485,7 +485,7 @@ static void test_planner(void)
         peak = fmax(peak, ref);
         maxerr = fmax(maxerr, fabs(alf_gather_axis(g, 0, X, Z) - ref));
     }
-    check_true("10b forced Nyquist/4 is flagged under-sampled", alf_gather_plan(g)->undersampled, alf_gather_plan(g)->reason);
+    check_true("10b forced Nyquist/4 is flagged under-sampled", alf_gather_get_plan(g)->undersampled, alf_gather_get_plan(g)->reason);
     check_report(maxerr / peak > 1e-2, "10c forced Nyquist/4: error / peak is large", "%.3e > 1e-2 (10x the target)",
                  maxerr / peak);
     alf_gather_destroy(g);
@@ -567,8 +567,8 @@ static void test_paraxial(void)
         paraxial_curve("square 0.5 mm at 10 mm", &d, &r, 1, Z, &tol, 1, &cross);
         set_box(&d, 0, 0, 0, 0, Z, Z);
         alf_gather *g = make(&d);
-        check_true("11g near zone 10 mm: planner flags the paraxial range", alf_gather_plan(g)->beyond_paraxial,
-                   alf_gather_plan(g)->reason);
+        check_true("11g near zone 10 mm: planner flags the paraxial range", alf_gather_get_plan(g)->beyond_paraxial,
+                   alf_gather_get_plan(g)->reason);
         alf_gather_destroy(g);
     }
 }
@@ -643,6 +643,54 @@ static void test_bad_input(void)
     check_true("12i eval at Z <= 0 rejected", r == ALF_ERR_GEOMETRY && strstr(e.msg, "behind"), e.msg);
     r = alf_gather_eval_local(g, NAN, 0, 0.5, &v, &e);
     check_true("12j eval at NaN rejected", r == ALF_ERR_PARAM && strstr(e.msg, "X"), e.msg);
+
+    /* NULL pointers: a code and a message from what can fail, 0 or NULL from accessors */
+    int nulls = 0, bad = 0;
+    alf_transformer *tr = (alf_transformer *)&d;
+    alf_gather *gn = (alf_gather *)&d;
+#define EXPECT_NULL_PARAM(call, out_ptr)                                                                     \
+    do {                                                                                                     \
+        e.msg[0] = 0;                                                                                        \
+        alf_result rr = (call);                                                                              \
+        nulls++;                                                                                             \
+        if (rr != ALF_ERR_PARAM || !strstr(e.msg, "NULL") || (out_ptr) != NULL) bad++, printf("     %s\n", #call); \
+    } while (0)
+    EXPECT_NULL_PARAM(alf_gather_create(NULL, &gn, &e), gn);
+    EXPECT_NULL_PARAM(alf_gather_create(&d, NULL, &e), NULL);
+    EXPECT_NULL_PARAM(alf_transformer_create(NULL, 550 * NM, &tr, &e), tr);
+    tr = (alf_transformer *)&d;
+    EXPECT_NULL_PARAM(alf_transformer_create(&t, 550 * NM, NULL, &e), NULL);
+    EXPECT_NULL_PARAM(alf_transformer_create_sampled(NULL, 550 * NM, &tr, &e), tr);
+    EXPECT_NULL_PARAM(alf_transformer_create_sampled(NULL, 550 * NM, NULL, &e), NULL);
+    EXPECT_NULL_PARAM(alf_gather_eval_local(NULL, 0, 0, 1, &v, &e), NULL);
+    EXPECT_NULL_PARAM(alf_gather_eval_local(g, 0, 0, 1, NULL, &e), NULL);
+    double fu[3], fv[3], fn[3];
+    EXPECT_NULL_PARAM(alf_occluder_frame(NULL, fu, fv, fn, &e), NULL);
+    EXPECT_NULL_PARAM(alf_occluder_frame(&d.occ, fu, NULL, fn, &e), NULL);
+#undef EXPECT_NULL_PARAM
+    alf_table_info ti;
+    const alf_interval *iv = (const alf_interval *)&d;
+    const alf_point_term *pt = (const alf_point_term *)&d;
+    double loc[3] = {1, 1, 1};
+    alf_gather_to_local(NULL, loc, loc);
+    alf_box_settle(NULL);
+    alf_fresnel(1.0, NULL, NULL);
+    int quiet = alf_gather_get_plan(NULL) == NULL && alf_gather_irradiance_local(NULL, 0, 0, 1) == 0 &&
+                alf_gather_irradiance(NULL, loc) == 0 && alf_gather_irradiance(g, NULL) == 0 &&
+                alf_gather_axis(NULL, 0, 0, 1) == 0 && alf_gather_levels(NULL) == 0 &&
+                alf_gather_level_samples(NULL, 0, 0) == 0 && alf_gather_axis_level(NULL, 0, 0, 0, 1) == 0 &&
+                alf_gather_axis_points(NULL, 0, 0, 1) == 0 && alf_gather_axis_partial(NULL, 0, 1, 1, 1, 1) == 0 &&
+                loc[0] == 0 && loc[1] == 0 && loc[2] == 0 && alf_transformer_eval(NULL, 0, 0) == 0 &&
+                alf_transformer_kind(NULL) == ALF_TX_OPEN && alf_transformer_support(NULL, &iv) == 0 && iv == NULL &&
+                alf_transformer_points(NULL, &pt) == 0 && pt == NULL && alf_transformer_support(NULL, NULL) == 0 &&
+                alf_transformer_get_table_info(NULL, &ti) == ALF_ERR_PARAM && alf_transformer_span(NULL) == 0 &&
+                alf_transformer_feature(NULL) == 0 && alf_transformer_local_freq(NULL, 0.1, 1) == 0 &&
+                alf_plan_samples(NULL, 550 * NM, 1e5, 2) == 0 && alf_method_parse(NULL) == -1 &&
+                alf_ref_slits_1d(NULL, 2, 550 * NM, 1, 0, 0, 0, 0) == 0 &&
+                alf_ref_rs(NULL, 1, 550 * NM, 0, 0, 0, 0, 0, 1, 0) == 0;
+    char nmsg[96];
+    snprintf(nmsg, sizeof nmsg, "%d of %d NULL calls without ALF_ERR_PARAM and a message", bad, nulls);
+    check_true("12j2 NULL arguments: ALF_ERR_PARAM naming them; accessors give 0 or NULL", bad == 0 && quiet, nmsg);
     alf_gather_destroy(g);
 
     const char *bad_args[][2] = {

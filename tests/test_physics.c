@@ -556,8 +556,10 @@ static void readme_numbers(void)
     snprintf(what, sizeof what, "up to %d x %d points", f->filter_points[0], f->filter_points[1]);
     check_true("README: the box spot's filter capped at 4 x 4", f->filter_points[0] == 4 && f->filter_points[1] == 4,
                what);
-    check_true("README: the box room's table would need 18586 x 913 nodes", strstr(f->plan.reason, "18586 x 913") != NULL,
-               "the plan's reason");
+    snprintf(what, sizeof what, "x: %ld x %ld nodes, status %d (over the cap %d)", (long)f->plan.x.table_need_n,
+             (long)f->plan.x.table_need_nz, (int)f->plan.x.table, (int)ALF_TABLE_OVER_CAP);
+    check_true("README: the box room's table would need 18586 x 913 nodes", f->plan.x.table == ALF_TABLE_OVER_CAP &&
+               f->plan.x.table_need_n == 18586 && f->plan.x.table_need_nz == 913, what);
     eng_frame_destroy(f);
     s = scene("wavy", NULL, 512, 512);
     f = frame_for(&s);

@@ -134,9 +134,7 @@ static void readme_row(const char *name, double screen_mm, const char *label, in
         check_near(nm, tried_de(&c, below), de_below, d_below);
     }
     if (de_61 > 0) {
-        /* the reason carries "31 against 61 gives X" */
-        const char *p = strstr(c.reason, "31 against 61 gives ");
-        double v = p ? atof(p + strlen("31 against 61 gives ")) : NAN;
+        double v = c.delta_e_check; /* 31 against 61 */
         snprintf(nm, sizeof nm, "README %s: 31 vs 61 dE", label);
         check_near(nm, v, de_61, d61);
     }

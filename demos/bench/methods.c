@@ -151,8 +151,10 @@ static void note_plan(cfg *c, const alf_plan *pl)
     char *n = c->note;
     size_t L = sizeof c->note;
     n[0] = 0;
-    if (c->method == BM_ALF_TABLE && strstr(pl->reason, "separable gather used"))
-        snprintf(n, L, "table too large: planner fell back to separable;");
+    int over = pl->x.table == ALF_TABLE_OVER_CAP || pl->y.table == ALF_TABLE_OVER_CAP;
+    int dearer = pl->x.table == ALF_TABLE_DEARER || pl->y.table == ALF_TABLE_DEARER;
+    if (c->method == BM_ALF_TABLE && (over || dearer))
+        snprintf(n, L, "%s: planner fell back to separable;", over ? "table too large" : "table dearer than direct sums");
     if (pl->undersampled)
         snprintf(n + strlen(n), L - strlen(n), " under-sampled (Nyquist %d %d);", pl->x.nyquist, pl->y.nyquist);
     if (pl->beyond_paraxial)
@@ -218,7 +220,7 @@ int eval_alf(const bench_scene *s, cfg *c, run_span *r, double *I)
     } else {
         eval_points(s, g, NULL, r, I);
     }
-    if (r->first) note_plan(c, alf_gather_plan(g));
+    if (r->first) note_plan(c, alf_gather_get_plan(g));
     alf_gather_destroy(g);
     return 0;
 }
@@ -251,7 +253,7 @@ int eval_opd(const bench_scene *s, cfg *c, run_span *r, double *I)
         alf_peer_table_info ti;
         c->nodes = 0;
         for (int k = 0; k < 2; k++)
-            if (!alf_peer_opd_table_info(o, k, &ti)) c->nodes += (long)ti.n_theta * (ti.n_u > 0 ? ti.n_u : 1);
+            if (!alf_peer_opd_get_table_info(o, k, &ti)) c->nodes += (long)ti.n_theta * (ti.n_u > 0 ? ti.n_u : 1);
     }
     alf_peer_opd_destroy(o);
     return 0;

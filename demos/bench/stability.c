@@ -242,7 +242,7 @@ static int angle_fixed_m(const bench_scene *s)
     alf_error e;
     int M0 = 200;
     if (!alf_gather_create(&gd, &g, &e)) {
-        M0 = alf_gather_plan(g)->x.samples;
+        M0 = alf_gather_get_plan(g)->x.samples;
         alf_gather_destroy(g);
     }
     return M0;

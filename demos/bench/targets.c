@@ -245,7 +245,7 @@ static double wavy_cached_ms(int w, int reps, double *err_out, double *gbuf_ms, 
     }
     glue_beam_free(&b);
     eng_renderer_destroy(rd);
-    snprintf(why, wl, "table built once over 16 frames' receivers in %.0f ms; %s", tbuild, alf_gather_plan(g)->reason);
+    snprintf(why, wl, "table built once over 16 frames' receivers in %.0f ms; %s", tbuild, alf_gather_get_plan(g)->reason);
     alf_gather_destroy(g);
     free(irr);
     *err_out = err;
