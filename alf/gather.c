@@ -270,35 +270,20 @@ static alf_result check_desc(const alf_gather_desc *d, alf_error *err)
 
 /* The source in the occluder frame: a plane wave's tilt per axis, or a
  * point source's position in front of the occluder. */
-static alf_result place_source(alf_gather *g, const alf_source *src, alf_error *err)
+static alf_result place_source(alf_gather *g, const alf_occluder *occ, const alf_source *src, alf_error *err)
 {
     alf_result r;
-    if (src->kind == ALF_SOURCE_PLANE) {
-        double dl[3] = {dot3(src->dir, g->u), dot3(src->dir, g->v), dot3(src->dir, g->n)};
-        if ((r = check_vec(err, "source direction", src->dir))) return r;
-        if (!(dl[2] > 0.0))
-            return alf__fail(err, ALF_ERR_GEOMETRY,
-                             "plane wave direction (%g, %g, %g) does not travel through the occluder (n . dir = %g <= 0)",
-                             src->dir[0], src->dir[1], src->dir[2], dl[2]);
-        g->ax[0].th0 = dl[0] / dl[2];
-        g->ax[1].th0 = dl[1] / dl[2];
-        return ALF_OK;
+    if (src->kind == ALF_SOURCE_PLANE && (r = check_vec(err, "source direction", src->dir))) return r;
+    if (src->kind == ALF_SOURCE_POINT && (r = check_vec(err, "source position", src->pos))) return r;
+    alf_source_local sl; /* the one source-frame set-up (rules.c) */
+    if ((r = alf_source_local_make(occ, src, &sl, err))) return r;
+    for (int k = 0; k < 2; k++) {
+        g->ax[k].th0 = sl.point ? 0.0 : sl.th0[k];
+        g->ax[k].psrc = sl.point;
+        g->ax[k].xs = sl.xs[k];
+        g->ax[k].zs = sl.zs;
     }
-    if (src->kind == ALF_SOURCE_POINT) {
-        double loc[3];
-        if ((r = check_vec(err, "source position", src->pos))) return r;
-        alf_gather_to_local(g, src->pos, loc);
-        if (!(loc[2] < 0.0))
-            return alf__fail(err, ALF_ERR_GEOMETRY,
-                             "point source is not in front of the occluder (its Z = %g m must be < 0)", loc[2]);
-        for (int k = 0; k < 2; k++) {
-            g->ax[k].psrc = 1;
-            g->ax[k].xs = loc[k];
-            g->ax[k].zs = -loc[2];
-        }
-        return ALF_OK;
-    }
-    return alf__fail(err, ALF_ERR_PARAM, "source kind = %d is unknown", (int)src->kind);
+    return ALF_OK;
 }
 
 /* Each axis's transformer (the caller's, or made from the occluder's
@@ -399,7 +384,7 @@ alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_err
     pl->receiver_count = d->receiver_count;
 
     for (int i = 0; i < 3; i++) g->o[i] = d->occ.origin[i];
-    if ((r = alf_occluder_frame(&d->occ, g->u, g->v, g->n, err)) || (r = place_source(g, &d->src, err)) ||
+    if ((r = alf_occluder_frame(&d->occ, g->u, g->v, g->n, err)) || (r = place_source(g, &d->occ, &d->src, err)) ||
         (r = make_axes(g, d, tol, err)))
         goto fail;
     paraxial_range(g, d, tol);

@@ -26,32 +26,6 @@ typedef struct eng_scene_overrides eng_scene_overrides; /* eng_scene.h; alf-prob
 #define CLI_PRINTF(f, a) __attribute__((format(printf, f, a)))
 #else
 #define CLI_PRINTF(f, a)
-/* ---------------------------------------------------- long work, stopping
- * A progress bar with an ETA on stderr when it is a terminal, one line per
- * ten percent otherwise; silent while the work is under half a second old
- * and expected to end within a second, and with `quiet`. cli_progress_update
- * returns 1 once SIGINT or SIGTERM arrived (cli_signals_catch), so a render
- * can stop at its next check. */
-typedef struct cli_progress {
-    const char *prog, *what;     /* "alf-render", "frame 3 of 10" */
-    int quiet, tty, shown, last_decile;
-    double t0, last;
-} cli_progress;
-
-void cli_progress_begin(cli_progress *p, const char *prog, int quiet);
-int cli_progress_update(cli_progress *p, double fraction);
-void cli_progress_end(cli_progress *p);
-
-/* SIGINT and SIGTERM set a flag instead of killing the process: the
- * program stops at its next check, removes nothing complete and writes
- * nothing partial, then exits with cli_signal_status (130 or 143). */
-void cli_signals_catch(void);
-int cli_signal_caught(void);
-int cli_signal_status(void);
-
-/* Half the machine's memory, in bytes (the default memory cap). */
-double cli_memory_default(void);
-
 #endif
 
 /* Prints "PROG: " and the formatted message on stderr; returns 2, the exit
