@@ -16,8 +16,6 @@
  * on a few lobes without costing more than the gather it checks. */
 #define PROBE_X 17
 #define PROBE_Z 3
-#define PROBE_X_MAX 129
-#define PROBE_PER_FRINGE 4.0
 #define PROBE_RECEIVERS (PROBE_X * PROBE_Z)
 /* Each probe receiver sums M and PROBE_REFINE M samples: M + 3M = 4M
  * evaluations. The rule errs as 1/M^2, so e(M) = (9/8) |I_M - I_3M|. */
@@ -172,35 +170,18 @@ static double midpoint_sum(const axis *a, const alf_interval *iv, int niv, const
     return s * uz;
 }
 
-/* Probes across X: the rule's error oscillates across the receivers as the
- * pattern does, at most span / (lambda Z) cycles per metre, so PROBE_PER_FRINGE
- * probes to the finest fringe at the nearest Z catch its peaks (17 probes
- * at a fixed lattice missed them by 1.5 % behind a point source), between
- * PROBE_X and PROBE_X_MAX. */
-static int probe_count_x(const axis *a, double lambda, double Xlo, double Xhi, double Zlo, double Zhi, int total)
-{
-    double span = alf_transformer_span(a->t), want = PROBE_PER_FRINGE * (Xhi - Xlo) * span / (lambda * Zlo) + 1;
-    /* within the probing budget, which the fixed lattice alone must fit */
-    double afford = PROBE_BUDGET / ((double)total * PROBE_EVALS_PER_SAMPLE * (Zhi > Zlo ? PROBE_Z : 1));
-    if (want > afford) want = afford;
-    if (!(want > PROBE_X)) return PROBE_X;
-    return want > PROBE_X_MAX ? PROBE_X_MAX : (int)ceil(want);
-}
-
 /* Estimated error of the rule with m samples, relative to the axis's peak
- * over the probes: probe_count_x receivers across X at the nearest, middle
- * and farthest Z (point terms are exact and cancel). */
+ * over the probes: PROBE_X receivers across X at the nearest, middle and
+ * farthest Z (point terms are exact and cancel). */
 static double probe_error(const axis *a, double lambda, const alf_interval *iv, int niv, const int *m, double Xlo,
                           double Xhi, double Zlo, double Zhi)
 {
+    (void)lambda;
     double worst = 0.0, peak = 0.0;
     double zs[PROBE_Z] = {Zlo, 0.5 * (Zlo + Zhi), Zhi};
-    int total = 0;
-    for (int i = 0; i < niv; i++) total += m[i];
-    int nx = probe_count_x(a, lambda, Xlo, Xhi, Zlo, Zhi, total);
     for (int kz = 0; kz < (Zhi > Zlo ? PROBE_Z : 1); kz++)
-        for (int kx = 0; kx < nx; kx++) {
-            double X = Xlo + (Xhi - Xlo) * kx / (double)(nx - 1);
+        for (int kx = 0; kx < PROBE_X; kx++) {
+            double X = Xlo + (Xhi - Xlo) * kx / (double)(PROBE_X - 1);
             double coarse = midpoint_sum(a, iv, niv, m, 1, X, zs[kz]);
             double fine = midpoint_sum(a, iv, niv, m, PROBE_REFINE, X, zs[kz]);
             worst = fmax(worst, fabs(coarse - fine) * 9.0 / 8.0);
