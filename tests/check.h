@@ -6,6 +6,7 @@
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <string.h>
 
 static int check_ok_count, check_fail_count;
 
@@ -37,6 +38,21 @@ static inline void check_near(const char *name, double got, double want, double 
 static inline void check_true(const char *name, int cond, const char *what)
 {
     check_report(cond != 0, name, "%s", what);
+}
+
+/* The build directory a test program runs from (build/tests/NAME -> build,
+ * build/san/tests/NAME -> build/san), where the programs it runs are. */
+static inline void check_build_dir(const char *argv0, char *dir, size_t n)
+{
+    snprintf(dir, n, "%s", argv0);
+    for (int q = 0; q < 2; q++) {
+        char *slash = strrchr(dir, '/');
+        if (!slash) {
+            snprintf(dir, n, "build");
+            return;
+        }
+        *slash = 0;
+    }
 }
 
 static inline int check_summary(const char *prog)

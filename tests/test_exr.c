@@ -71,12 +71,7 @@ static void compare(const char *args, const char *stem, int channels, const char
 int main(int argc, char **argv)
 {
     (void)argc;
-    snprintf(bin, sizeof bin, "%s", argv[0]);
-    for (int q = 0; q < 2; q++) {
-        char *slash = strrchr(bin, '/');
-        if (slash) *slash = 0;
-        else snprintf(bin, sizeof bin, "build");
-    }
+    check_build_dir(argv[0], bin, sizeof bin);
     /* asymmetric sizes catch a transposed or flipped image */
     compare("young --res 96x40", "test_exr_y", 1, "one wavelength: EXR Y = PFM irradiance");
     compare("young --white --wavelengths 7 --res 40x96", "test_exr_rgb", 3, "white light: EXR RGB = PFM linear sRGB");

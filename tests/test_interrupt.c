@@ -150,13 +150,7 @@ static void signals(void)
 int main(int argc, char **argv)
 {
     (void)argc;
-    /* build/tests/test_interrupt -> build */
-    snprintf(bin, sizeof bin, "%s", argv[0]);
-    char *slash = strrchr(bin, '/');
-    if (slash) *slash = 0;
-    slash = strrchr(bin, '/');
-    if (slash) *slash = 0;
-    else snprintf(bin, sizeof bin, "build");
+    check_build_dir(argv[0], bin, sizeof bin);
     memory_cap();
     write_error();
     progress();

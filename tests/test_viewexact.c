@@ -101,12 +101,7 @@ static void over_budget(void)
 int main(int argc, char **argv)
 {
     (void)argc;
-    snprintf(bin, sizeof bin, "%s", argv[0]);
-    for (int q = 0; q < 2; q++) {
-        char *slash = strrchr(bin, '/');
-        if (slash) *slash = 0;
-        else snprintf(bin, sizeof bin, "build");
-    }
+    check_build_dir(argv[0], bin, sizeof bin);
     wavy_exact();
     over_budget();
     return check_summary("test_viewexact");
