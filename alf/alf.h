@@ -53,6 +53,12 @@
  * Accessors and evaluations that cannot return a code take a NULL object as
  * an empty one and return 0 (or NULL). There is no global error state.
  *
+ * Names: module_object_verb. An accessor that returns or fills a view of an
+ * object's state is _get_ (alf_gather_get_plan, alf_effect_get_info, as
+ * eng_raster_get_stats and eng_accum_get_status in the engine); a function
+ * of a transformer's inputs is named by what it computes
+ * (alf_transformer_span, alf_transformer_support).
+ *
  * Threading: no function here keeps global state of its own (FFTW's
  * planner, below, is the exception), and each entry says whether it is
  * thread-safe (peers.h says the same of its own):

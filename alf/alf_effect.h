@@ -14,7 +14,7 @@
  *     alf_effect_desc d = {0};
  *     d.occ = occluder;  d.src = source;              // world space, metres
  *     d.nwavelengths = 8; d.lo_nm = 400; d.hi_nm = 700;  // or d.spectrum
- *     d.method = ALF_METHOD_TABLE;
+ *     // d.method 0: the planner's choice (ALF_METHOD_AUTO)
  *     alf_effect *e;  alf_error err;
  *     if (alf_effect_create(&d, &e, &err)) fail(err.msg);
  *     alf_effect_plan(e, gbuf_pos, npix, &err);        // one thread, once
@@ -130,8 +130,8 @@ typedef struct alf_effect_desc {
     int nwavelengths;
     double lo_nm, hi_nm;
 
-    alf_method method;       /* as given: note 0 is ALF_METHOD_BRUTE, the
-                                O(M^2) reference; engines want SEPARABLE or TABLE */
+    alf_method method;       /* 0 (ALF_METHOD_AUTO): the planner's choice, a table where it pays,
+                                else direct sums; BRUTE is the O(M^2) reference */
     int samples;             /* per axis, forced; 0: the planner's choice */
     double tol;              /* planner's target error relative to peak; 0: 1e-4 */
 
@@ -215,12 +215,12 @@ alf_result alf_effect_shade_rgb(const alf_effect *e, const double *pos, const fl
                                 float *rgb, alf_error *err);
 
 void alf_effect_get_info(const alf_effect *e, alf_effect_info *dest);
-int alf_effect_nwavelengths(const alf_effect *e);
+int alf_effect_get_nwavelengths(const alf_effect *e);
 /* The wavelengths and their sRGB weights. */
-const alf_spectrum *alf_effect_spectrum(const alf_effect *e);
+const alf_spectrum *alf_effect_get_spectrum(const alf_effect *e);
 /* The gather of wavelength l, for direct use (alf_gather_axis and so on);
  * NULL when unplanned, dark, or l is out of range. Borrowed. */
-const alf_gather *alf_effect_gather(const alf_effect *e, int l);
+const alf_gather *alf_effect_get_gather(const alf_effect *e, int l);
 
 /* The colour test of alf_spectrum_choose (alf.h) over the receivers of the
  * last plan (its box and angles): how many wavelengths white light over

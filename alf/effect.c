@@ -490,11 +490,11 @@ void alf_effect_get_info(const alf_effect *e, alf_effect_info *dest)
     if (g) dest->plan = *alf_gather_get_plan(g);
 }
 
-int alf_effect_nwavelengths(const alf_effect *e) { return e ? e->spec.n : 0; }
+int alf_effect_get_nwavelengths(const alf_effect *e) { return e ? e->spec.n : 0; }
 
-const alf_spectrum *alf_effect_spectrum(const alf_effect *e) { return e ? &e->spec : NULL; }
+const alf_spectrum *alf_effect_get_spectrum(const alf_effect *e) { return e ? &e->spec : NULL; }
 
-const alf_gather *alf_effect_gather(const alf_effect *e, int l)
+const alf_gather *alf_effect_get_gather(const alf_effect *e, int l)
 {
     if (!e || l < 0 || l >= e->spec.n) return NULL;
     return alf_gather_set_get(e->set, l);
@@ -541,7 +541,7 @@ int alf_effect_footprint_needed(const alf_effect *e, double lambda, const double
 double alf_effect_footprint(const alf_effect *e, int l, const double loc[3], const double half[2], double point,
                             int n[2], double *fringe_px)
 {
-    const alf_gather *g = alf_effect_gather(e, l);
+    const alf_gather *g = alf_effect_get_gather(e, l);
     *fringe_px = INFINITY;
     n[0] = n[1] = 0;
     if (!g) return point;

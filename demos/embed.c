@@ -149,7 +149,7 @@ int main(int argc, char **argv)
         return 1;
     }
     double t1 = now_s();
-    int nl = alf_effect_nwavelengths(e), failed = 0;
+    int nl = alf_effect_get_nwavelengths(e), failed = 0;
     /* One row per task, as an engine gives each thread its own tiles. */
 #ifdef _OPENMP
 #pragma omp parallel for schedule(dynamic, 1) reduction(| : failed)
@@ -176,7 +176,7 @@ int main(int argc, char **argv)
         for (int c = 0; c < 3; c++) rgb_peak = fmax(rgb_peak, rgb[3 * k + c]);
     }
     printf("embed: %dx%d screen %.6g mm at %.6g mm, %d wavelength(s) %.1f-%.1f nm, method %s\n", n, n, screen_mm,
-           dist_mm, nl, alf_effect_spectrum(e)->lambda[0] * 1e9, alf_effect_spectrum(e)->lambda[nl - 1] * 1e9,
+           dist_mm, nl, alf_effect_get_spectrum(e)->lambda[0] * 1e9, alf_effect_get_spectrum(e)->lambda[nl - 1] * 1e9,
            alf_method_name((alf_method)method));
     printf("plan: %s\n", info.plan.reason);
     printf("lit %zu of %zu pixels\n", info.plan_lit, info.plan_points);

@@ -303,7 +303,7 @@ eng_result eng_raster_depth(eng_raster *r, float *depth, eng_error *err);
 /* Fragments per pixel with no depth test (w h counts): 1 everywhere on a
  * closed surface seen from inside, for testing the fill rule. */
 eng_result eng_raster_coverage(eng_raster *r, uint32_t *count, eng_error *err);
-eng_tile_grid eng_raster_grid(const eng_raster *r);
+eng_tile_grid eng_raster_get_grid(const eng_raster *r);
 eng_raster_stats eng_raster_get_stats(const eng_raster *r);
 
 /* ------------------------------------------------------------ shadow maps */
@@ -334,8 +334,8 @@ eng_shadow_hit eng_shadow_query(const eng_shadow *s, const double p[3], double b
 /* 1 unless ENG_SHADOW_OCCLUDED: outside the map nothing is known to block. */
 int eng_shadow_visible(const eng_shadow *s, const double p[3], double bias);
 /* The map (row 0 at the top), borrowed from s; valid until the next render. */
-const float *eng_shadow_depth(const eng_shadow *s, int *w, int *h);
-const eng_camera *eng_shadow_camera(const eng_shadow *s);
+const float *eng_shadow_get_depth(const eng_shadow *s, int *w, int *h);
+const eng_camera *eng_shadow_get_camera(const eng_shadow *s);
 
 /* ---------------------------------------------------------------- images */
 

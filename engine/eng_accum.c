@@ -139,7 +139,7 @@ static int accum_pixel(const step_ctx *c, int i, int j, long *kept, long *sd)
         from = c->old->loc + 3 * (size_t)src;
     } else {
         for (int l = 0; l < nl; l++) {
-            const alf_gather *g = alf_effect_gather(c->fx, l);
+            const alf_gather *g = alf_effect_get_gather(c->fx, l);
             ac[4 * l] = ac[4 * l + 1] = 0;
             ac[4 * l + 2] = alf_gather_axis_points(g, 0, loc[0], loc[2]);
             ac[4 * l + 3] = alf_gather_axis_points(g, 1, loc[1], loc[2]);
@@ -156,7 +156,7 @@ static int accum_pixel(const step_ctx *c, int i, int j, long *kept, long *sd)
     while (lev < L) {
         if (budget > 0 && lev > 0 && cr[0] < (double)c->cost[lev]) break;
         for (int l = 0; l < nl; l++) {
-            const alf_gather *g = alf_effect_gather(c->fx, l);
+            const alf_gather *g = alf_effect_get_gather(c->fx, l);
             ac[4 * l] += alf_gather_axis_level(g, 0, lev, loc[0], loc[2]);
             ac[4 * l + 1] += alf_gather_axis_level(g, 1, lev, loc[1], loc[2]);
         }
@@ -169,7 +169,7 @@ static int accum_pixel(const step_ctx *c, int i, int j, long *kept, long *sd)
     if (lev == L) c->a->lit[k] = 2;
     memcpy(c->nw->loc + 3 * k, from, sizeof loc);
     for (int l = 0; l < nl; l++) {
-        const alf_gather *g = alf_effect_gather(c->fx, l);
+        const alf_gather *g = alf_effect_get_gather(c->fx, l);
         double ix = alf_gather_axis_partial(g, 0, lev, ac[4 * l], ac[4 * l + 2], loc[2]);
         double iy = alf_gather_axis_partial(g, 1, lev, ac[4 * l + 1], ac[4 * l + 3], loc[2]);
         c->f->irr[k * nl + l] = (float)(ix * iy);
@@ -226,7 +226,7 @@ eng_result eng_accum_step(eng_accum *a, const eng_scene *s, long budget, int tem
     history *nw = &a->hist[1 - a->cur];
     int L = a->L, nl = a->nl, W = a->w, H = a->h;
     long cost[MAX_LEVELS_ACCUM], total = 0;
-    const alf_gather *g0 = planned ? alf_effect_gather(fx, 0) : NULL;
+    const alf_gather *g0 = planned ? alf_effect_get_gather(fx, 0) : NULL;
     for (int l = 0; l < L && g0; l++) {
         int cx = alf_gather_level_samples(g0, 0, l), cy = alf_gather_level_samples(g0, 1, l);
         cost[l] = cx > cy ? cx : cy;

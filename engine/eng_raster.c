@@ -162,7 +162,7 @@ void eng_raster_destroy(eng_raster *r)
     free(r);
 }
 
-eng_tile_grid eng_raster_grid(const eng_raster *r)
+eng_tile_grid eng_raster_get_grid(const eng_raster *r)
 {
     return r->grid;
 }

@@ -124,7 +124,7 @@ eng_result eng_renderer_gbuffer(eng_renderer *r, const eng_scene *s, const eng_g
     return ENG_OK;
 }
 
-const eng_mesh *const *eng_renderer_meshes(const eng_renderer *r, int *n)
+const eng_mesh *const *eng_renderer_get_meshes(const eng_renderer *r, int *n)
 {
     if (n) *n = r ? r->nm : 0;
     return r ? (const eng_mesh *const *)r->meshes : NULL;

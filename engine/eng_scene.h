@@ -159,7 +159,7 @@ void eng_renderer_destroy(eng_renderer *r);
  * next call or destroy. */
 eng_result eng_renderer_gbuffer(eng_renderer *r, const eng_scene *s, const eng_gbuffer **gb, eng_error *err);
 /* The meshes of the last G-buffer (borrowed likewise). */
-const eng_mesh *const *eng_renderer_meshes(const eng_renderer *r, int *n);
+const eng_mesh *const *eng_renderer_get_meshes(const eng_renderer *r, int *n);
 /* The plugin desc the frame shades the scene's ALF surfaces with: its
  * occluder, source and wavelengths, the gather's settings, and for a
  * head-on screen no culling and no room for motion. A program that shades

@@ -51,7 +51,7 @@ static int lines_fill(eng_lines **pc, const eng_gbuffer *gb, const eng_surface *
             if (!sf->lit[k]) continue;
             alf_effect_to_local(sf->fx, gb->pos + 3 * k, loc);
             v[0] = loc[axis], v[1] = loc[2];
-            for (int l = 0; l < nl; l++) v[2 + l] = alf_gather_axis(alf_effect_gather(sf->fx, l), axis, loc[axis], loc[2]);
+            for (int l = 0; l < nl; l++) v[2 + l] = alf_gather_axis(alf_effect_get_gather(sf->fx, l), axis, loc[axis], loc[2]);
             c->ok[a] = 1;
             break;
         }
@@ -249,7 +249,7 @@ static void alf_pixel(const eng_surface *sf, const eng_scene *s, const eng_gbuff
             continue;
         }
         irr[l] = cx && cy ? cx[l] * cy[l]
-                          : alf_gather_irradiance_local(alf_effect_gather(sf->fx, l), loc[0], loc[1], loc[2]);
+                          : alf_gather_irradiance_local(alf_effect_get_gather(sf->fx, l), loc[0], loc[1], loc[2]);
         f->irr[k * nl + l] = (float)irr[l];
     }
     st->lit++;

@@ -107,7 +107,7 @@ int eng_shadow_visible(const eng_shadow *s, const double p[3], double bias)
     return eng_shadow_query(s, p, bias) != ENG_SHADOW_OCCLUDED;
 }
 
-const float *eng_shadow_depth(const eng_shadow *s, int *w, int *h)
+const float *eng_shadow_get_depth(const eng_shadow *s, int *w, int *h)
 {
     if (!s)
         return NULL;
@@ -116,7 +116,7 @@ const float *eng_shadow_depth(const eng_shadow *s, int *w, int *h)
     return s->depth;
 }
 
-const eng_camera *eng_shadow_camera(const eng_shadow *s)
+const eng_camera *eng_shadow_get_camera(const eng_shadow *s)
 {
     return s ? &s->cam : NULL;
 }

@@ -337,8 +337,8 @@ static void versus_fresnel(alf_method m)
     int n = 64;
     double *p = screen(n, 30 * MM, 0.8);
     plan(e, p, (size_t)n * n);
-    int nl = alf_effect_nwavelengths(e);
-    const alf_spectrum *s = alf_effect_spectrum(e);
+    int nl = alf_effect_get_nwavelengths(e);
+    const alf_spectrum *s = alf_effect_get_spectrum(e);
     float *out = malloc(sizeof *out * (size_t)n * n * nl);
     alf_effect_shade(e, p, NULL, (size_t)n * n, out, NULL);
     double worst = 0;
@@ -371,7 +371,7 @@ static void threads(alf_method m, int n, int nwl, int wavy)
         if (k % 997 == 5) p[3 * k] = NAN;
     }
     plan(e, p, np);
-    int nl = alf_effect_nwavelengths(e);
+    int nl = alf_effect_get_nwavelengths(e);
     float *irr1 = malloc(sizeof *irr1 * np * nl), *rgb1 = malloc(sizeof *rgb1 * 3 * np);
     float *irr2 = malloc(sizeof *irr2 * np * nl), *rgb2 = malloc(sizeof *rgb2 * 3 * np);
     alf_effect_shade(e, p, nrm, np, irr1, NULL);
@@ -474,7 +474,7 @@ static void nonfinite(void)
     alf_effect_info info;
     alf_effect_get_info(e, &info);
     check_true("plan from NaN, inf and upstream points only: dark", info.planned && info.dark && info.plan_lit == 0 &&
-               info.plan_points == 5 && !alf_effect_gather(e, 0), "planned, dark, 0 of 5 lit, no gather");
+               info.plan_points == 5 && !alf_effect_get_gather(e, 0), "planned, dark, 0 of 5 lit, no gather");
     double pts[6][3] = {{0, 0, 1}, {NAN, 0, 1}, {0, 0, -0.5}, {1e-4, 0, 1.2}, {0, NAN, NAN}, {0, 0, 0}};
     plan(e, &pts[0][0], 6);
     alf_effect_get_info(e, &info);
@@ -673,8 +673,8 @@ static void bad_input(void)
              info.planned && info.plan_points == 1 && out[0] == before ? "yes" : "NO");
     check_true("re-plan that cannot be built fails, old plan kept",
                r != ALF_OK && has(&err, "nm") && info.plan_points == 1 && out[0] == before, what);
-    check_true("gather accessor: l out of range is NULL", alf_effect_gather(ok, 0) && !alf_effect_gather(ok, 1) &&
-               !alf_effect_gather(ok, -1) && !alf_effect_gather(NULL, 0), "1 wavelength");
+    check_true("gather accessor: l out of range is NULL", alf_effect_get_gather(ok, 0) && !alf_effect_get_gather(ok, 1) &&
+               !alf_effect_get_gather(ok, -1) && !alf_effect_get_gather(NULL, 0), "1 wavelength");
     alf_effect_destroy(ok);
     alf_effect_destroy(NULL);
 }
