@@ -22,7 +22,7 @@ TESTS    = $(TEST_SRC:tests/%.c=$(B)/tests/%)
 PROGS    = $(B)/alf-probe $(B)/alf-render $(B)/alf-view $(B)/alf-bench
 PROGS   := $(filter $(patsubst demos/%.c,$(B)/%,$(wildcard demos/alf-*.c)),$(PROGS))
 
-.PHONY: all deps run demo test validate sanitize golden-update clean bench chart install
+.PHONY: all deps run demo test validate sanitize golden-update clean bench chart install fuzz fuzz-build valgrind
 # Keep objects: they are not intermediates to delete after linking.
 .SECONDARY:
 all: $(B)/.deps $(B)/libalf.a $(B)/libeng.a $(PROGS) $(TESTS)
@@ -67,6 +67,23 @@ $(B)/tests/%: $(B)/obj/tests/%.o $(B)/libeng.a $(B)/libalf.a
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@
 
+# The fuzz harnesses (tests/fuzz/, issue 13): test_fuzz_replay links them with
+# the normal compiler; `make fuzz` builds each under libFuzzer with clang.
+# Helpers the demos share (anything in demos/ but the programs) link in too.
+FUZZ_NAMES = scene obj viewscript render_cli probe_cli view_cli gather effect
+FUZZ_OBJ   = $(patsubst %.c,$(B)/obj/%.o,tests/fuzz/fuzz_common.c $(FUZZ_NAMES:%=tests/fuzz/harness_%.c))
+DEMO_SHARED_OBJ = $(patsubst %.c,$(B)/obj/%.o,$(filter-out demos/alf-%.c demos/embed.c,$(wildcard demos/*.c)))
+$(B)/obj/tests/fuzz/harness_viewscript.o $(B)/obj/tests/fuzz/harness_view_cli.o: CPPFLAGS += $(SDL_CFLAGS)
+$(B)/tests/test_fuzz_replay: $(B)/obj/tests/test_fuzz_replay.o $(FUZZ_OBJ) $(DEMO_SHARED_OBJ) $(B)/libeng.a $(B)/libalf.a
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(SDL_LIBS) $(LDLIBS_CORE) -o $@
+$(B)/obj/tests/fuzz/libfuzzer_%.o: tests/fuzz/libfuzzer.c | $(B)/.deps
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(CFLAGS) -DFUZZ_TARGET=fuzz_$* -c $< -o $@
+$(B)/fuzz_%: $(B)/obj/tests/fuzz/libfuzzer_%.o $(B)/obj/tests/fuzz/harness_%.o $(B)/obj/tests/fuzz/fuzz_common.o \
+             $(DEMO_SHARED_OBJ) $(B)/libeng.a $(B)/libalf.a
+	$(CC) $(CFLAGS) $(OMPFLAGS) -fsanitize=fuzzer $^ $(SDL_LIBS) $(LDLIBS_CORE) -o $@
+
 SCENES = young aperture box wavy lens fabric
 
 # The gallery: every scene at 512x512 into build/gallery, one summary line each.
@@ -102,6 +119,32 @@ chart:
 sanitize:
 	$(MAKE) B=build/san CFLAGS="-std=c11 -O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer -Wall -Wextra" \
 	        LDFLAGS=-fsanitize=address,undefined test
+
+# make fuzz [FUZZ_SECONDS=60]: each harness under libFuzzer (clang, ASan,
+# UBSan, OpenMP on one thread) for FUZZ_SECONDS, one at a time, niced. The corpus
+# grows in build/fuzz/corpus/NAME (seeded from tests/fuzz/corpus/NAME); a
+# crash, a broken property or an input slower than FUZZ_TIMEOUT seconds is
+# written to build/fuzz/artifacts/NAME/ and stops the run: fix it, then keep
+# the input in tests/fuzz/regress/NAME/ for make test.
+FUZZ_SECONDS ?= 60
+FUZZ_TIMEOUT ?= 10
+FUZZ_B = build/fuzz
+FUZZ_CFLAGS = -std=c11 -O1 -g -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined \
+              -fno-omit-frame-pointer -Wall -Wextra
+FUZZ_ENV = OMP_NUM_THREADS=1 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 SDL_VIDEODRIVER=dummy
+fuzz-build:
+	@command -v clang >/dev/null || { echo "make fuzz needs clang and libFuzzer: apt-get install clang libclang-rt-14-dev"; exit 1; }
+	$(MAKE) --no-print-directory B=$(FUZZ_B) CC=clang CFLAGS="$(FUZZ_CFLAGS)" $(FUZZ_NAMES:%=$(FUZZ_B)/fuzz_%)
+fuzz: fuzz-build
+	@for n in $(FUZZ_NAMES); do \
+	  mkdir -p $(FUZZ_B)/corpus/$$n $(FUZZ_B)/artifacts/$$n; \
+	  echo "== fuzz_$$n: $(FUZZ_SECONDS) s"; \
+	  $(FUZZ_ENV) nice -n 10 $(FUZZ_B)/fuzz_$$n $(FUZZ_B)/corpus/$$n tests/fuzz/corpus/$$n tests/fuzz/regress/$$n \
+	    -max_total_time=$(FUZZ_SECONDS) -timeout=$(FUZZ_TIMEOUT) -rss_limit_mb=2048 -max_len=4096 \
+	    -artifact_prefix=$(CURDIR)/$(FUZZ_B)/artifacts/$$n/ -print_final_stats=1 >$(FUZZ_B)/$$n.log 2>&1; rc=$$?; \
+	  grep -E "^#[0-9]+ +(DONE|INITED)|stat::number_of_executed_units|stat::average_exec_per_sec" $(FUZZ_B)/$$n.log | tail -n 3; \
+	  if [ $$rc -ne 0 ]; then echo "!! fuzz_$$n found something: $(FUZZ_B)/$$n.log, $(FUZZ_B)/artifacts/$$n/"; exit 1; fi; \
+	done
 
 clean:
 	rm -rf $(B)
