@@ -910,7 +910,7 @@ static int script_load(const char *path, script_event **out, int *count)
         free(ev);
         return rc;
     }
-    qsort(ev, (size_t)n, sizeof *ev, cmp_event);
+    if (n) qsort(ev, (size_t)n, sizeof *ev, cmp_event); /* an empty script has ev NULL: qsort's is nonnull */
     *out = ev;
     *count = n;
     return 0;
