@@ -1220,8 +1220,11 @@ static int run_window(view *v, const options *o, const script_event *ev, int nev
 int main(int argc, char **argv)
 {
     options o = {.shot_after = 10};
-    view *v = calloc(1, sizeof *v);
-    if (!v) return 1;
+    /* static, not calloc'd: main's early returns (a bad flag, --help) leaked
+     * it (LeakSanitizer under fuzzing, issue 13) */
+    static view vs;
+    view *v = &vs;
+    memset(v, 0, sizeof *v);
     v->w = v->h = 256; /* shown at 2x: the finest level of 512x512 takes seconds */
     v->method = ALF_METHOD_SEPARABLE;
     v->temporal = 1;
@@ -1361,6 +1364,7 @@ int main(int argc, char **argv)
     }
     if (o.dump_dir && mkdir(o.dump_dir, 0777) && errno != EEXIST) {
         fprintf(stderr, "alf-view: --dump-dir '%s': %s\n", o.dump_dir, strerror(errno));
+        free(ev);
         SDL_Quit();
         return 2;
     }
@@ -1368,6 +1372,7 @@ int main(int argc, char **argv)
     if (o.record) {
         if (!(rec = fopen(o.record, "w"))) {
             fprintf(stderr, "alf-view: --record '%s': %s\n", o.record, strerror(errno));
+            free(ev);
             SDL_Quit();
             return 2;
         }
@@ -1381,7 +1386,6 @@ int main(int argc, char **argv)
     free(ev);
     eng_accum_destroy(v->acc);
     eng_frame_destroy(v->f);
-    free(v);
     SDL_Quit();
     return rc;
 }
