@@ -33,7 +33,12 @@ static int omp_get_max_threads(void) { return 1; }
 #define GUARD_PX 524288.0
 
 enum { P_NEAR, P_FAR, P_LEFT, P_RIGHT, P_BOTTOM, P_TOP, NPLANES };
-#define OUT_BAD 0x80u           /* a non-finite coordinate */
+#define OUT_BAD 0x80u           /* a non-finite coordinate, or one beyond CLIP_MAX */
+/* Fuzzing (issue 13): a triangle with vertices 1e300 m out, crossing the view,
+ * clipped and interpolated to pixels with depth -inf and positions 1e143 m
+ * off: past about 1e30 double precision cannot bring it back to a pixel, so
+ * such a vertex is rejected like a non-finite one. */
+#define CLIP_MAX 1e30
 #define MAX_POLY (3 + NPLANES)  /* each plane adds at most one vertex */
 
 typedef struct vtx {
@@ -194,7 +199,7 @@ eng_result eng_raster_begin(eng_raster *r, const eng_camera *cam, eng_error *err
 
 static unsigned outcode(const eng_raster *r, const double c[4])
 {
-    if (!isfinite(c[0]) || !isfinite(c[1]) || !isfinite(c[2]) || !isfinite(c[3]))
+    if (!(fabs(c[0]) <= CLIP_MAX && fabs(c[1]) <= CLIP_MAX && fabs(c[2]) <= CLIP_MAX && fabs(c[3]) <= CLIP_MAX))
         return OUT_BAD;
     double x = c[0], y = c[1], z = c[2], w = c[3];
     unsigned o = 0;
