@@ -458,14 +458,25 @@ static alf_result plan_axis(alf_gather *g, axis *a, alf_axis_plan *p, const alf_
     int total = 0, nyq = 0, under = 0;
     for (int i = 0; i < niv; i++) {
         double w = iv[i].hi - iv[i].lo;
-        int q = (int)ceil(2.0 * w * p->fmax);
-        if (q < 1) q = 1;
-        nyq += q;
+        /* Counts in double first: 2 w fmax passes INT_MAX for a wide pattern
+         * close to the occluder, and converting it to int was undefined
+         * (found by fuzzing, issue 13). Nyquist saturates at 1e9; a planned
+         * count past the limit fails here as it would below. */
+        double qd = ceil(2.0 * w * p->fmax);
+        int q = qd >= 1.0 ? (qd < 5e8 ? (int)qd : 500000000) : 1;
+        nyq = (double)nyq + q < 1e9 ? nyq + q : 1000000000;
         if (d->samples > 0) {
             m[i] = (int)lround(d->samples * w / width);
             if (m[i] < 1) m[i] = 1;
         } else {
-            m[i] = (int)ceil(margin * 2.0 * w * p->fmax);
+            double md = ceil(margin * 2.0 * w * p->fmax);
+            if (!((double)total + md <= 50000000.0)) {
+                free(m);
+                return alf__fail(err, ALF_ERR_ALLOC,
+                                 "gather: %.3g samples per axis requested (fmax %.3g /m); limit is 50000000",
+                                 (double)total + md, p->fmax);
+            }
+            m[i] = (int)md;
             if (m[i] < floor_m) m[i] = floor_m;
         }
         if (m[i] % g->lmul) m[i] += g->lmul - m[i] % g->lmul;
