@@ -379,16 +379,26 @@ alf_result alf_transformer_create_sampled(const alf_sampled_desc *d, double lamb
     int n = d->n;
     double margin = d->margin > 0.0 ? d->margin : 8.0;
     /* theta step resolves the narrowest lobe lambda / (2 W), W = n dx. */
+    /* a margin of 1e300 made (long)(margin n) undefined and this loop endless
+     * (fuzzing, issue 13): the FFT is at least margin n long, so refuse it
+     * where that alone passes the table's limit */
+    if (!(margin * n <= (double)ALF_TABLE_MAX_ENTRIES))
+        return alf__fail(err, ALF_ERR_ALLOC, "sampled transformer: table margin %g x %d samples exceeds %ld", margin, n,
+                         ALF_TABLE_MAX_ENTRIES);
     long nfft = 1;
     while (nfft < (long)ceil(margin * n) || nfft < 2L * n + 1) nfft *= 2;
     double dth = lambda / (2.0 * d->dx * (double)nfft);
     /* Two extra nodes each side feed the cubic interpolation at the ends. */
-    long jlo = (long)floor(d->theta_lo / dth) - 2, jhi = (long)ceil(d->theta_hi / dth) + 2;
-    long nth = jhi - jlo + 1;
-    if ((double)nth * n > (double)ALF_TABLE_MAX_ENTRIES)
+    /* In double until the size is known to fit: theta / dth passes the range
+     * of long for a wide cell (dx 1e300: fuzzing, issue 13), and converting
+     * it was undefined. */
+    double jlo_d = floor(d->theta_lo / dth) - 2, jhi_d = ceil(d->theta_hi / dth) + 2;
+    if (!((jhi_d - jlo_d + 1) * n <= (double)ALF_TABLE_MAX_ENTRIES))
         return alf__fail(err, ALF_ERR_ALLOC,
-                         "sampled transformer: table of %d x %ld entries exceeds %ld (narrow the theta range [%g, %g])",
-                         n, nth, ALF_TABLE_MAX_ENTRIES, d->theta_lo, d->theta_hi);
+                         "sampled transformer: table of %d x %.0f entries exceeds %ld (narrow the theta range [%g, %g])",
+                         n, jhi_d - jlo_d + 1, ALF_TABLE_MAX_ENTRIES, d->theta_lo, d->theta_hi);
+    long jlo = (long)jlo_d, jhi = (long)jhi_d;
+    long nth = jhi - jlo + 1;
 
     alf_transformer *t = calloc(1, sizeof *t);
     double *tab = malloc(sizeof *tab * (size_t)n * (size_t)nth);
