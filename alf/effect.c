@@ -2,6 +2,7 @@
  * planned from the receivers inside the occluder's beam, shaded read-only. */
 #include "alf_effect.h"
 #include "internal.h"
+#include <float.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -337,6 +338,15 @@ static double cosine(const alf_effect *e, const double p[3], const float *nf)
     return c > 0.0 ? c : 0.0;
 }
 
+/* Output as float, saturated: a finite double beyond FLT_MAX (a given
+ * spectrum weight of 1e300, found by fuzzing, issue 13) became inf, and such
+ * a conversion is undefined; weights of +-DBL_MAX can sum to NaN, shown as 0.
+ * NaN and inf never leave shade. */
+static float out_float(double x)
+{
+    return x > FLT_MAX ? FLT_MAX : x < -FLT_MAX ? -FLT_MAX : x == x ? (float)x : 0.0f;
+}
+
 alf_result alf_effect_shade(const alf_effect *e, const double *pos, const float *normal, size_t count,
                             float *irradiance, alf_error *err)
 {
@@ -349,7 +359,7 @@ alf_result alf_effect_shade(const alf_effect *e, const double *pos, const float 
         point_irr(e, p, irr);
         double c = normal ? cosine(e, p, normal + 3 * i) : 1.0;
         float *o = irradiance + i * (size_t)nl;
-        for (int l = 0; l < nl; l++) o[l] = (float)(irr[l] * c);
+        for (int l = 0; l < nl; l++) o[l] = out_float(irr[l] * c);
     }
     return ALF_OK;
 }
@@ -365,7 +375,7 @@ alf_result alf_effect_shade_rgb(const alf_effect *e, const double *pos, const fl
         point_irr(e, p, irr);
         alf_spectrum_resolve(&e->spec, irr, c3);
         double c = normal ? cosine(e, p, normal + 3 * i) : 1.0;
-        for (int q = 0; q < 3; q++) rgb[3 * i + q] = (float)(c3[q] * c);
+        for (int q = 0; q < 3; q++) rgb[3 * i + q] = out_float(c3[q] * c);
     }
     return ALF_OK;
 }
