@@ -166,6 +166,10 @@ int main(int argc, char **argv)
     d.method = (alf_method)method;
     d.samples = samples;
     d.tol = tol;
+    /* the planner builds no table of more nodes than points: without the
+     * count, two points behind three slits filled 200 x 2358 nodes, 18 s
+     * (fuzzing, issue 13) */
+    d.receiver_count = (long)n;
     d.occ.u[0] = 1;
     d.occ.v[1] = 1;
     d.occ.x.kind = ALF_TX_SLITS;
