@@ -283,12 +283,13 @@ int main(int argc, char **argv)
     rc = 0;
     cli_signals_catch();
     render_progress pr = {.frames = o.frames};
-    cli_progress_begin(&pr.bar, prog, o.quiet);
 
     /* White light without a count: the planner's colour test picks it. */
     alf_spectrum_choice wl;
-    pr.bar.what = "choosing wavelengths";
     if (eng_scene_plan_wavelengths(&s, 0, &wl, &e)) return cli_fail(prog, "%s", e.msg);
+    /* the clock starts with the frames: a quick render after a long colour
+     * test shows no burst of tenths */
+    cli_progress_begin(&pr.bar, prog, o.quiet);
     if (memory_check(&o, &s)) return 2;
     eng_frame *fr;
     if (eng_frame_create(s.render.w, s.render.h, s.spectrum.n, &fr, &e)) {
