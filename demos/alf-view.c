@@ -247,6 +247,8 @@ typedef struct view {
     int no_exact;               /* --progressive: always refine */
     int exact_known, exact_fits, exact_cur, exact_nl;
     double exact_ms;            /* measured (window) or estimated (headless) */
+    double prog_ms;             /* a window's last refining step: the exact frame is kept where it
+                                 * costs no more (a loaded machine fits neither in the budget) */
     int quit, shot_request;
     int verbose;                /* windowed: print each stepped frame's status */
     char msg[320];
@@ -712,18 +714,25 @@ static double exact_estimate_ms(const eng_frame *f)
  * used while the scene stays the same), 0 when the view refines instead. */
 static int view_exact(view *v, eng_error *e, eng_result *r)
 {
-    int same = v->exact_known && v->exact_cur == v->cur && v->exact_nl == v->s.spectrum.n;
+    int scene_same = v->exact_cur == v->cur && v->exact_nl == v->s.spectrum.n;
+    int same = v->exact_known && scene_same;
     if (same && !v->exact_fits) return 0;
+    if (!scene_same) v->prog_ms = 0;
     eng_scene es = v->s;
     es.render.method = ALF_METHOD_TABLE; /* the planner's model: a table, the far field or direct sums */
     double t0 = now_ms();
     if ((*r = eng_frame_render(&es, v->f, e))) return 1;
     double ms = v->headless ? exact_estimate_ms(v->f) : now_ms() - t0;
     v->exact_ms = ms;
-    v->exact_known = 1, v->exact_cur = v->cur, v->exact_nl = v->s.spectrum.n;
-    /* a window keeps the exact model while a frame fits; one over the
-     * budget hands the scene to progressive refinement */
-    v->exact_fits = ms <= v->target_ms;
+    v->exact_cur = v->cur, v->exact_nl = v->s.spectrum.n;
+    /* a window's frame that planned its gathers is no measure of the next
+     * ones, which keep them: shown, and measured again next frame */
+    v->exact_known = v->headless || v->f->gathers_planned == 0;
+    /* a window keeps the exact model while a frame fits, or while it costs
+     * no more than a refining step did: a frame over the budget hands the
+     * scene to progressive refinement only where refining is cheaper.
+     * Headless decides by the estimate alone (deterministic). */
+    v->exact_fits = ms <= v->target_ms || (!v->headless && v->prog_ms > 0 && ms <= v->prog_ms);
     return v->exact_fits || !same;
 }
 
@@ -776,6 +785,11 @@ static eng_result view_step(view *v, eng_error *e)
     v->dirty = 0;
     v->did = v->st.reset ? v->st.samples_done : v->st.samples_done - before;
     budget_update(v, v->did);
+    if (!v->headless && !v->no_exact) {
+        /* refining costs more than the exact frame did: measure it again */
+        v->prog_ms = v->step_ms;
+        if (v->exact_known && v->step_ms >= v->exact_ms) v->exact_known = 0;
+    }
     return ENG_OK;
 }
 
@@ -838,9 +852,12 @@ static int status_lines(const view *v, char lines[][STATUS_LEN], int max)
         }
         snprintf(lines[n++], STATUS_LEN, "%s%sEXACT: the planner's model, x %s, y %s", ms, *ms ? "  " : "",
                  pl ? ax[0] : "-", pl ? ax[1] : "-");
-        if (v->exact_fits)
+        if (v->exact_fits && v->exact_ms <= v->target_ms)
             snprintf(lines[n++], STATUS_LEN, "converged: the exact frame every frame, %.1f ms %s <= budget %.0f",
                      v->exact_ms, v->headless ? "estimated" : "measured", v->target_ms);
+        else if (v->exact_fits)
+            snprintf(lines[n++], STATUS_LEN, "converged: the exact frame every frame, %.1f ms measured > budget "
+                     "%.0f but <= a refining step's %.1f ms", v->exact_ms, v->target_ms, v->prog_ms);
         else
             snprintf(lines[n++], STATUS_LEN, "converged: the exact frame, %.1f ms %s > budget %.0f: changes refine "
                      "progressively", v->exact_ms, v->headless ? "estimated" : "measured", v->target_ms);
