@@ -968,7 +968,7 @@ static void test_obj(void)
         for (int q = 0; q < muts; q++) {
             size_t at = (size_t)(rnd() * len);
             double op = rnd();
-            char ch = rnd() < 0.1 ? (char)(rnd() * 256) : alphabet[(int)(rnd() * (sizeof alphabet - 1))];
+            char ch = rnd() < 0.1 ? (char)(unsigned char)(rnd() * 256) : alphabet[(int)(rnd() * (sizeof alphabet - 1))];
             if (op < 0.4) buf2[at] = ch;
             else if (op < 0.7 && len < gl + 60) { memmove(buf2 + at + 1, buf2 + at, len - at); buf2[at] = ch; len++; }
             else if (len > 1) { memmove(buf2 + at, buf2 + at + 1, len - at - 1); len--; }

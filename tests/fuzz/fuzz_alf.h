@@ -192,6 +192,23 @@ static inline double table_work(const alf_tx_desc *td, double lambda, double Xlo
 #ifndef FUZZ_EVAL_MAX
 #define FUZZ_EVAL_MAX 1e6
 #endif
+/* What plan_work cannot see (a forced far field's table over a lens's
+ * nodes, 4M nodes times the forced samples: 1.9 s under ASan) the library's
+ * own estimate does: every create and plan gets this hook, which cancels
+ * once the estimate passes FUZZ_ETA_MAX seconds. A cancelled call is a
+ * property of its own (ALF_ERR_CANCELLED with a message, nothing made).
+ * The estimate is timed, so an input near the bound may plan in one run
+ * and be cancelled in another; either outcome is checked. */
+#ifndef FUZZ_ETA_MAX
+#define FUZZ_ETA_MAX 0.5
+#endif
+static inline int fuzz_eta_cap(void *user, double fraction, double eta_s, const char *stage)
+{
+    (void)user, (void)fraction, (void)stage;
+    return eta_s > FUZZ_ETA_MAX;
+}
+static const alf_progress fuzz_eta_hook = {fuzz_eta_cap, NULL};
+
 /* A brute gather's term (one sample pair of the two axes) costs about five
  * of a separable axis's (measured: 2e6 a second against 1e7). */
 #define FUZZ_BRUTE_TERM 5.0

@@ -134,12 +134,14 @@ int fuzz_gather(const uint8_t *data, size_t size)
     if (getenv("FUZZ_DEBUG"))
         fprintf(stderr, "levels %d theta_max %g %g receivers %ld far %d\n", d.levels, d.theta_max[0], d.theta_max[1],
                 d.receiver_count, d.far_field);
+    d.progress = &fuzz_eta_hook;
     alf_gather *g = (alf_gather *)&d;  /* must be overwritten */
     alf_result r = bad ? ALF_OK : alf_gather_create(&d, &g, &e);
     if (bad) {
         g = NULL;
     } else if (r) {
-        if (!known(r) || !e.msg[0]) bad = fuzz_fail("gather", "rejected (code %d) without a message: '%s'", r, e.msg);
+        if (!(known(r) || r == ALF_ERR_CANCELLED) || !e.msg[0])
+            bad = fuzz_fail("gather", "rejected (code %d) without a message: '%s'", r, e.msg);
         if (g) bad = fuzz_fail("gather", "rejected (%s), but *out is not NULL", e.msg);
         g = NULL;
     } else if (!g) {
