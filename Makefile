@@ -70,6 +70,12 @@ $(B)/tests/%: $(B)/obj/tests/%.o $(B)/libeng.a $(B)/libalf.a
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS) $(OMPFLAGS) $^ $(LDLIBS_CORE) -o $@
 
+# test_memory counts what the library allocates: malloc, calloc, realloc and
+# free wrapped at link time (its own __wrap_ functions).
+$(B)/tests/test_memory: $(B)/obj/tests/test_memory.o $(B)/libeng.a $(B)/libalf.a
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) $(OMPFLAGS) -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=free $^ $(LDLIBS_CORE) -o $@
+
 # The built-ins as scene files into build/scenes, each loaded back; the
 # shipped assets/scenes/*.json are these (copy them over when a built-in changes).
 gen-scenes: $(B)/gen_scenes

@@ -367,6 +367,9 @@ typedef struct alf_gather_desc {
     const alf_progress *progress; /* optional, borrowed: progress and cancellation (alf_progress);
                                not part of the plan: alf_gather_set_update compares descs
                                without it, and the gather is the same with or without it */
+    double max_bytes;       /* memory cap in bytes (Memory, below); 0: alf_memory_default(), half the
+                               machine's physical memory read at run time; INFINITY: none. Not part
+                               of the plan either: a gather that fits is the same under any cap */
 } alf_gather_desc;
 
 /* How an axis's X x 1/Z table was decided (alf_axis_plan.table). */
@@ -494,11 +497,33 @@ typedef struct alf_plan {
                                O(s^4) terms (0 for the paraxial model, which keeps only quadratic terms) */
     int far_field_beyond;   /* a forced far field whose far_field_error > max(tol, 1e-3) (an axis's far
                                is ALF_FAR_FORCED_BEYOND) */
+    double bytes;           /* the most the gather holds at once while it is made (= what it keeps, but
+                               for a far-field table built and dropped): its structs, transformers,
+                               samples, far-field and X x 1/Z tables and planning scratch, each sized
+                               before it is allocated (Memory, below) */
+    double max_bytes;       /* the cap it was made under (desc.max_bytes, 0 resolved) */
     char reason[1024];      /* one line of prose, written from the fields above: what was chosen and why.
                                For people; test the fields */
 } alf_plan;
 
 typedef struct alf_gather alf_gather;
+
+/* Memory. The planner sizes every array a gather allocates before it
+ * allocates it (samples per axis from the rule it chose, the far-field and
+ * X x 1/Z tables from their node counts, the transformers' intervals and
+ * the Gauss rule's scratch) and counts it, with malloc's rounding, against
+ * desc.max_bytes; past the cap the create returns ALF_ERR_ALLOC, *out NULL,
+ * nothing kept, with a message giving the estimate (what is held, what is
+ * about to be allocated, and what the plan still expects: the other axis's
+ * samples, the tables) and the cap in MB, naming the desc field. The cap
+ * never changes a choice: a gather under it is the same to the bit as
+ * without it, and alf_plan.bytes says what it took, so a create with
+ * max_bytes = plan.bytes succeeds and one byte less refuses.
+ * Half the machine's physical memory (sysconf _SC_PHYS_PAGES times
+ * _SC_PAGE_SIZE, over 2), read at each call; 4 GiB where the system does
+ * not say. The default cap of every desc here and of the programs'
+ * --max-memory. Thread-safe. */
+double alf_memory_default(void);
 
 /* Plans and builds a gather (tables included: the expensive part). *out is
  * NULL on an error. Thread-safe on distinct out (alf_spectrum_choose creates
@@ -689,9 +714,12 @@ double alf_gather_surface_factor(const alf_gather *g, const double p[3], const d
  * gather per slot; alf_gather_set_update makes the gathers for n descs and
  * keeps, instead of re-planning, any gather whose desc equals byte for byte
  * one the set made before (build descs from zeroed structs: padding is
- * compared; `progress` is not: it is no part of a plan), so what it returns
+ * compared; `progress` and `max_bytes` are not: they are no part of a plan), so what it returns
  * is what a fresh set would make. descs[0].progress reports the whole
- * update, a gather made a share (the others' hooks are not called). All
+ * update, a gather made a share (the others' hooks are not called), and
+ * descs[0].max_bytes caps the set's gathers together (the set and every
+ * gather it returns, kept or made; the gathers it drops are freed only
+ * after, so an update that replaces all holds both for a moment). All
  * or nothing: on failure or cancel the set keeps what it had. kept and
  * planned (may be NULL) count this update's gathers. Not thread-safe: one thread updates,
  * while nobody reads; alf_gather_set_get is then safe from any thread. */

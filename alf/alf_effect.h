@@ -155,6 +155,11 @@ typedef struct alf_effect_desc {
                                 _choose_wavelengths - until the next update; borrowed, it must
                                 outlive them. Not part of the configuration: an update that changes
                                 only this keeps the plan */
+    double max_bytes;        /* memory cap of the effect and its gathers, every wavelength's together, in
+                                bytes (alf.h, Memory); 0: alf_memory_default(), half the machine's
+                                physical memory; INFINITY: none. A plan over it fails with ALF_ERR_ALLOC
+                                and the plan before stays. The colour test
+                                (alf_effect_choose_wavelengths) caps each of its gathers by it */
 } alf_effect_desc;
 
 /* The beam, in the occluder frame: per axis the pattern's extent
@@ -186,7 +191,10 @@ typedef struct alf_effect_info {
     alf_box box;             /* the box the gathers were planned for, OCCLUDER frame */
     double theta_max[2];     /* and the planner's hints (alf_gather_desc): a gather made with these,  */
     long receiver_count;     /* the box and the effect's desc at one wavelength is the plan's gather */
-    alf_plan plan;           /* the planner's choice at the first wavelength */
+    alf_plan plan;           /* the planner's choice at the first wavelength (plan.bytes: its gather's) */
+    double bytes;            /* the effect's memory: its structs and every wavelength's gather (each its
+                                alf_plan.bytes), what desc.max_bytes was checked against */
+    double max_bytes;        /* that cap (desc.max_bytes, 0 resolved) */
 } alf_effect_info;
 
 alf_result alf_effect_create(const alf_effect_desc *desc, alf_effect **out, alf_error *err);

@@ -4,6 +4,7 @@
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
+#include <unistd.h>
 
 const char *alf_result_str(alf_result r)
 {
@@ -105,4 +106,41 @@ void alf_box_settle(alf_box *b)
             lo[c] = fmax(lo[c], c == 2 ? ALF_LENGTH_MIN : -ALF_LENGTH_MAX);
         if (in[1][c] <= ALF_LENGTH_MAX) hi[c] = fmin(hi[c], ALF_LENGTH_MAX);
     }
+}
+
+double alf_memory_default(void)
+{
+    long pages = sysconf(_SC_PHYS_PAGES), size = sysconf(_SC_PAGE_SIZE);
+    return pages > 0 && size > 0 ? 0.5 * (double)pages * (double)size : 4.0 * 1024 * 1024 * 1024;
+}
+
+alf_result alf__max_bytes(alf_error *err, const char *field, double v, double *cap)
+{
+    if (!(v >= 0.0))
+        return alf__fail(err, ALF_ERR_PARAM, "%s = %g must be >= 0 bytes (0: half the machine's memory)", field, v);
+    *cap = v > 0.0 ? v : alf_memory_default();
+    return ALF_OK;
+}
+
+#define MB (1024.0 * 1024.0)
+
+double alf__mem_about(const alf__mem *m)
+{
+    double p = 0.0;
+    for (int i = 0; i < 4; i++) p += m->pending[i];
+    return m->outside + m->held + p;
+}
+
+int alf__mem_take(alf__mem *m, double bytes, const char *what)
+{
+    if (m->outside + m->held + bytes <= m->cap) {
+        m->held += bytes;
+        if (m->held > m->peak) m->peak = m->held;
+        return 0;
+    }
+    m->refused = 1;
+    alf__fail(m->err, ALF_ERR_ALLOC, "gather: about %.4g MB needed (%s: %.4g MB on %.4g MB held), over the memory cap "
+              "of %.4g MB (%s)", (alf__mem_about(m) + bytes) / MB, what, bytes / MB, (m->outside + m->held) / MB,
+              m->cap / MB, m->field);
+    return 1;
 }

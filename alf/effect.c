@@ -50,7 +50,12 @@ struct alf_effect {
     const alf_progress *progress; /* desc.progress: every plan's hook */
     double theta_max[2];         /* the last plan's hints */
     long receiver_count;
+    double cap, bytes;           /* desc.max_bytes resolved; the memory of the last plan (info.bytes) */
 };
+
+/* The effect's structs, as alf__alloc counts them: what its gathers' cap
+ * is counted on top of. */
+static double effect_base(void) { return alf__alloc(sizeof(alf_effect)) + alf__gather_set_bytes(); }
 
 static double dot3(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
@@ -163,6 +168,7 @@ static alf_result configure(alf_effect *e, const alf_effect_desc *d, alf_error *
     if (d->levels < 0 || d->levels > EFFECT_MAX_LEVELS)
         return alf__fail(err, ALF_ERR_PARAM, "effect: desc.levels = %d must be in [0, %d]", d->levels,
                          EFFECT_MAX_LEVELS);
+    if ((r = alf__max_bytes(err, "effect: desc.max_bytes", d->max_bytes, &e->cap))) return r;
     if (!isfinite(d->beam_lobes) || d->beam_lobes < 0.0)
         return alf__fail(err, ALF_ERR_PARAM, "effect: desc.beam_lobes = %g must be finite and >= 0 (0: 10)",
                          d->beam_lobes);
@@ -202,6 +208,8 @@ static alf_result configure(alf_effect *e, const alf_effect_desc *d, alf_error *
     e->gd.samples = d->samples;
     e->gd.tol = d->tol;
     e->gd.levels = d->levels;
+    e->gd.max_bytes = e->cap; /* over all the wavelengths' gathers together (install_plan) */
+    e->bytes = effect_base();
     memcpy(&e->desc, d, sizeof e->desc);
     e->desc.progress = NULL;
     e->progress = d->progress;
@@ -271,11 +279,15 @@ static alf_result install_plan(alf_effect *e, const alf_box *b, const double the
             d[l].progress = e->progress; /* the set keys descs without it */
         }
         alf_error ge;
-        alf_result r = alf_gather_set_update(e->set, d, e->spec.n, &kept, &planned, &ge);
+        alf_result r = alf__gather_set_update(e->set, d, e->spec.n, effect_base(), "alf_effect_desc.max_bytes", &kept,
+                                              &planned, &ge);
         if (r) return alf__fail(err, r, "effect plan: %s", ge.msg); /* the plan before stays, counts too */
     } else {
         alf_gather_set_clear(e->set);
     }
+    e->bytes = effect_base();
+    for (int l = 0; l < alf_gather_set_count(e->set); l++)
+        e->bytes += alf_gather_get_plan(alf_gather_set_get(e->set, l))->bytes;
     e->gathers_kept = kept, e->gathers_planned = planned;
     e->kept = b && e->gathers_planned == 0;
     e->theta_max[0] = b ? theta_max[0] : 0, e->theta_max[1] = b ? theta_max[1] : 0;
@@ -514,6 +526,8 @@ void alf_effect_get_info(const alf_effect *e, alf_effect_info *dest)
     dest->receiver_count = e->receiver_count;
     const alf_gather *g = alf_gather_set_get(e->set, 0);
     if (g) dest->plan = *alf_gather_get_plan(g);
+    dest->bytes = e->bytes;
+    dest->max_bytes = e->cap;
 }
 
 int alf_effect_get_nwavelengths(const alf_effect *e) { return e ? e->spec.n : 0; }

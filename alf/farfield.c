@@ -316,6 +316,8 @@ static double *far_fill(const axis *a, const alf_axis_plan *p, double l, double 
                         plan_run *run, int k, int *stopped)
 {
     *stopped = 0;
+    if (alf__mem_take(&run->mem, alf__alloc((double)fn * sizeof(double)), k ? "y far-field table" : "x far-field table"))
+        return NULL;
     double *tab = malloc(sizeof *tab * (size_t)fn);
     if (!tab) return NULL;
     int lens = p->far_lens_form, marg = p->far_closed_form && !lens;
@@ -370,8 +372,9 @@ alf_result alf__plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gat
     double th0 = p->far_theta_lo - TABLE_GUARD_NODES * f.dth;
     /* the estimate before the fill: this table, in place of the X x 1/Z one
      * (back if the receivers' peak rules it out) */
-    double table_guess = run->table_nodes[k];
+    double table_guess = run->table_nodes[k], table_bytes = run->mem.pending[2 + k];
     int stopped;
+    run->mem.pending[2 + k] = 0.0;
     run->far_left[k] = (double)fn * (p->far_closed_form ? 1.0 : (double)a->n);
     run->table_nodes[k] = 0.0;
     alf__plan_expect(run);
@@ -383,6 +386,8 @@ alf_result alf__plan_far(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gat
     p->far_field_error = far_bound(&f.mo, f.phi, pk > 0.0 ? f.mo.m0 * f.mo.m0 / pk : INFINITY);
     if (!force && !(p->far_field_error <= ftol)) {
         free(tab);
+        alf__mem_give(&run->mem, alf__alloc((double)fn * sizeof(double)));
+        run->mem.pending[2 + k] = table_bytes;
         p->far_why = ALF_FAR_WHY_BOUND_AT_PEAK;
         run->table_nodes[k] = table_guess;
         alf__plan_expect(run);

@@ -437,6 +437,21 @@ static alf_result place_source(alf_gather *g, const alf_occluder *occ, const alf
     return ALF_OK;
 }
 
+/* The X x 1/Z tables the plan expects, as alf__build_table will size them
+ * (the far field may take their place): a refusal's estimate. */
+static void pending_tables(const alf_gather *g, const alf_gather_desc *d, const axis_size sz[2], alf__mem *mem)
+{
+    for (int k = 0; k < 2 && g->method == ALF_METHOD_TABLE; k++) {
+        const axis *a = &g->ax[k];
+        if (sz[k].total == 0 && a->npt == 0) continue;
+        table_dims td;
+        alf__table_size(g, a, d, k, alf__table_tol(k ? &g->plan.y : &g->plan.x), &td);
+        double nodes = (double)td.tn * (double)td.tnz;
+        if (nodes <= (double)TABLE_MAX_NODES && (d->receiver_count <= 0 || nodes <= (double)d->receiver_count))
+            mem->pending[2 + k] = alf__alloc(nodes * sizeof(double));
+    }
+}
+
 /* Each axis's transformer (the caller's, or made from the occluder's
  * desc) and its samples: both axes' counts first, from which the estimate
  * of the whole create starts, then their probes. */
@@ -457,9 +472,15 @@ static alf_result make_axes(alf_gather *g, const alf_gather_desc *d, double tol,
                 break;
             }
             g->ax[k].t = g->ax[k].own;
+            /* its intervals (2 count - 1 at most 100000 slits: 3.2 MB) counted as made */
+            if (alf__mem_take(&run->mem, alf__transformer_bytes(g->ax[k].own), k ? "y transformer" : "x transformer")) {
+                r = ALF_ERR_ALLOC;
+                break;
+            }
         }
-        r = alf__plan_axis_size(g, &g->ax[k], k ? &g->plan.y : &g->plan.x, d, k, tol, &sz[k], err);
+        r = alf__plan_axis_size(g, &g->ax[k], k ? &g->plan.y : &g->plan.x, d, k, tol, &sz[k], &run->mem, err);
     }
+    if (!r) pending_tables(g, d, sz, &run->mem);
     if (!r) {
         alf__plan_begin(run, g, d, tol, sz);
         if (alf__prog_stage(&run->pr, "probing samples"))
@@ -556,7 +577,7 @@ static alf_result make_tables(alf_gather *g, const alf_gather_desc *d, double to
     alf_result r;
     for (int k = 0; k < 2; k++)
         if ((r = alf__plan_far(g, &g->ax[k], k ? &g->plan.y : &g->plan.x, d, k, tol, run)))
-            return r == ALF_ERR_CANCELLED ? alf__fail(err, r, "gather: cancelled by the progress hook while filling "
+            return run->mem.refused ? r : r == ALF_ERR_CANCELLED ? alf__fail(err, r, "gather: cancelled by the progress hook while filling "
                                                       "the %s axis's far-field table", k ? "y" : "x")
                                           : alf__fail(err, r, "gather: out of memory for the far-field table");
     if (g->method != ALF_METHOD_TABLE) return ALF_OK;
@@ -565,7 +586,7 @@ static alf_result make_tables(alf_gather *g, const alf_gather_desc *d, double to
         if (g->ax[k].ftab) {
             p->table = ALF_TABLE_FAR_FIELD;
         } else if ((r = alf__build_table(g, &g->ax[k], p, d, k, tol, run))) {
-            return alf__fail(err, r, "gather: %s the %s axis's %ld x %ld table",
+            return run->mem.refused ? r : alf__fail(err, r, "gather: %s the %s axis's %ld x %ld table",
                              r == ALF_ERR_CANCELLED ? "cancelled by the progress hook while filling" : "out of memory for",
                              k ? "y" : "x", p->table_need_n, p->table_need_nz);
         }
@@ -575,11 +596,23 @@ static alf_result make_tables(alf_gather *g, const alf_gather_desc *d, double to
 
 alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_error *err)
 {
+    return alf__gather_create(d, 0.0, "alf_gather_desc.max_bytes", out, err);
+}
+
+alf_result alf__gather_create(const alf_gather_desc *d, double outside, const char *field, alf_gather **out,
+                              alf_error *err)
+{
     alf_result r;
     if (!out) return alf__fail(err, ALF_ERR_PARAM, "gather: out (alf_gather **) is NULL");
     *out = NULL;
     if (!d) return alf__fail(err, ALF_ERR_PARAM, "gather: desc is NULL");
     if ((r = check_desc(d, err))) return r;
+    /* the memory, counted from the first allocation on; the cap changes no choice */
+    plan_run run;
+    memset(&run, 0, sizeof run);
+    if ((r = alf__max_bytes(err, field, d->max_bytes, &run.mem.cap))) return r;
+    run.mem.outside = outside, run.mem.field = field, run.mem.err = err;
+    if (alf__mem_take(&run.mem, alf__alloc(sizeof(alf_gather)), "gather")) return ALF_ERR_ALLOC;
     alf_gather *g = calloc(1, sizeof *g);
     if (!g) return alf__fail(err, ALF_ERR_ALLOC, "gather: out of memory");
     g->lambda = d->lambda;
@@ -599,8 +632,6 @@ alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_err
     pl->receiver_count = d->receiver_count;
 
     /* progress, in estimated seconds; the hook changes no value */
-    plan_run run;
-    memset(&run, 0, sizeof run);
     run.cores1 = run.cores = 1.0;
     alf__prog_begin(&run.pr, d->progress, 1.0);
 
@@ -614,6 +645,8 @@ alf_result alf_gather_create(const alf_gather_desc *d, alf_gather **out, alf_err
     double span = fmax(alf_transformer_span(g->ax[0].t), alf_transformer_span(g->ax[1].t));
     g->dth = d->lambda / (32.0 * (span > 0.0 ? span : d->lambda));
     if ((r = make_tables(g, d, tol, &run, err))) goto fail;
+    pl->bytes = run.mem.peak;
+    pl->max_bytes = run.mem.cap;
     alf__plan_reason(pl);
     if (alf__prog_end(&run.pr)) {
         r = alf__fail(err, ALF_ERR_CANCELLED, "gather: cancelled by the progress hook at its last report");

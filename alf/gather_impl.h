@@ -124,7 +124,10 @@ typedef struct plan_run {
     double table_nodes[2];  /* X x 1/Z nodes each axis may still fill (a guess until the table is sized) */
     double far_left[2];     /* evaluations of each axis's far-field table still to fill */
     double cores1, cores;   /* cores the probes (one thread) and the tables' loops (alf__team_size) get */
+    alf__mem mem;           /* desc.max_bytes: every array taken here before it is allocated */
 } plan_run;
+/* Bytes of n samples (positions and weights), as the tracker counts them. */
+static inline double alf__sample_bytes(double n) { return 2.0 * alf__alloc(n * sizeof(double)); }
 void alf__plan_expect(plan_run *r);
 
 /* The planner (plan.c), one axis in two steps: the criterion's counts
@@ -132,6 +135,7 @@ void alf__plan_expect(plan_run *r);
  * and the samples. The table's size and the table (ALF_METHOD_TABLE). */
 typedef struct axis_size {
     int *m;                 /* samples per support interval (owned: the second step frees it) */
+    double m_bytes;         /* m's, as the tracker took them */
     const alf_interval *iv;
     int niv, total, nyq, under;
     int probe;              /* the probes will run */
@@ -139,7 +143,7 @@ typedef struct axis_size {
     double theta;           /* largest |theta| the receivers need */
 } axis_size;
 alf_result alf__plan_axis_size(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gather_desc *d, int k, double tol,
-                               axis_size *sz, alf_error *err);
+                               axis_size *sz, alf__mem *mem, alf_error *err);
 /* The estimate of the whole create from both axes' sizes (measures the
  * evaluations' speed when there is a hook). */
 void alf__plan_begin(plan_run *r, const alf_gather *g, const alf_gather_desc *d, double tol, const axis_size sz[2]);

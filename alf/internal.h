@@ -82,6 +82,61 @@ const double *alf__gather_table(const alf_gather *g, int axis_index, int *tn, in
                                 double *u0, double *du);
 double alf__gather_far_sum(const alf_gather *g, int axis_index, double theta);
 
+/* ------------------------------------------------------------ memory
+ * The cap of alf_gather_desc.max_bytes and alf_effect_desc.max_bytes (alf.h,
+ * Memory): a tracker counts what a create holds against it, each array
+ * taken (sized, checked) before it is allocated and given back when freed.
+ * An allocation counts its size plus what glibc's malloc may add, so that
+ * the count bounds the usable bytes a counting allocator sees: a request
+ * from the heap is served in 16-byte steps of at least 24 usable bytes (at
+ * most 23 more), one past the mmap threshold (128 KiB at first) in whole
+ * pages (up to a page more). */
+#define ALF__MALLOC_SLACK 24.0
+#define ALF__MMAP_MIN (128.0 * 1024)
+#define ALF__PAGE_SLACK 4096.0
+static inline double alf__alloc(double bytes)
+{
+    return bytes + (bytes < ALF__MMAP_MIN ? ALF__MALLOC_SLACK : ALF__PAGE_SLACK);
+}
+
+/* v checked (0, or > 0; NaN and negatives are ALF_ERR_PARAM naming field)
+ * and resolved into *cap (0: alf_memory_default()). */
+alf_result alf__max_bytes(alf_error *err, const char *field, double v, double *cap);
+
+typedef struct alf__mem {
+    double cap;             /* bytes allowed */
+    double outside;         /* counted against cap, held elsewhere (a set's other gathers) */
+    double held, peak;      /* this create's, and the most it held */
+    double pending[4];      /* bytes the plan still expects (axis k's samples [k], its table [2 + k]):
+                               guesses for a refusal's message only, never refused on */
+    const char *field;      /* the desc field a refusal names */
+    alf_error *err;         /* where a refusal's message goes (may be NULL) */
+    int refused;
+} alf__mem;
+
+/* 0: `bytes` (alf__alloc'd by the caller) taken; 1: held + bytes would pass
+ * the cap, err filled (what: the array, e.g. "x samples"), m->refused set,
+ * nothing taken. */
+int alf__mem_take(alf__mem *m, double bytes, const char *what);
+static inline void alf__mem_give(alf__mem *m, double bytes) { m->held -= bytes; }
+/* What the create path expects in all: outside, held and pending. */
+double alf__mem_about(const alf__mem *m);
+
+/* A transformer's bytes as alf__alloc counts them: the struct, its support
+ * intervals and table (0 for NULL). */
+double alf__transformer_bytes(const alf_transformer *t);
+/* alf_gather_create counting `outside` bytes against d->max_bytes and naming
+ * `field` in a refusal (the set's and the effect's caps are over all their
+ * gathers). */
+alf_result alf__gather_create(const alf_gather_desc *d, double outside, const char *field, alf_gather **out,
+                              alf_error *err);
+/* alf_gather_set_update with the cap d[0].max_bytes over `base` bytes (the
+ * caller's structs) and the set's gathers, naming `field`. */
+alf_result alf__gather_set_update(alf_gather_set *s, const alf_gather_desc *descs, int n, double base,
+                                  const char *field, int *kept, int *planned, alf_error *err);
+/* The set's own struct, as alf__alloc counts it. */
+double alf__gather_set_bytes(void);
+
 /* ------------------------------------------------------------ progress
  * progress.c: the caller's alf_progress hook behind the create paths. A
  * tracker counts one call's work in units of the caller's choosing (the

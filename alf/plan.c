@@ -249,17 +249,25 @@ static double probe_peak(const axis *a, double Xlo, double Xhi, double Zlo, doub
  * goal times the peak over the probes less that error (a lower bound of
  * the box's peak). */
 static int plan_gauss(const alf_gather *g, axis *a, alf_axis_plan *p, const alf_gather_desc *d, int k,
-                      const alf_interval *iv, int niv, double th, double slope, double goal, alf_error *err)
+                      const alf_interval *iv, int niv, double th, double slope, double goal, plan_run *run,
+                      alf_error *err)
 {
     const alf_tx_desc *td = k ? &d->occ.y : &d->occ.x;
     alf__tents t;
     int r = alf__tents_of(a, td, &t);
     if (r <= 0) return r < 0 ? -(int)alf__fail(err, ALF_ERR_ALLOC, "gather: out of memory") : 0;
+    /* the kinks (at most MAX_PIECES doubles, 1.6 MB) are counted as made;
+     * the pieces before */
+    double kb = alf__alloc((double)t.nkinks * sizeof *t.kinks), pb = alf__alloc((double)(niv + t.nkinks) * sizeof *iv);
+    if (alf__mem_take(&run->mem, kb, "Gauss rule's kinks")) {
+        alf__tents_free(&t);
+        return -(int)ALF_ERR_ALLOC;
+    }
     alf_interval *pv;
-    int np = alf__pieces_of(iv, niv, &t, &pv);
+    int np = alf__mem_take(&run->mem, pb, "Gauss rule's pieces") ? -2 : alf__pieces_of(iv, niv, &t, &pv);
     if (np < 0) {
         alf__tents_free(&t);
-        return -(int)alf__fail(err, ALF_ERR_ALLOC, "gather: out of memory");
+        return -(int)(np == -2 ? ALF_ERR_ALLOC : alf__fail(err, ALF_ERR_ALLOC, "gather: out of memory"));
     }
     double Xlo = d->receivers.lo[k], Xhi = d->receivers.hi[k], Zlo = d->receivers.lo[2], Zhi = d->receivers.hi[2];
     alf__gauss_in in = {.t = a->t, .theta_max = th, .slope = slope, .lambda = g->lambda, .s0 = t.s0,
@@ -268,6 +276,7 @@ static int plan_gauss(const alf_gather *g, axis *a, alf_axis_plan *p, const alf_
     for (int i = 0; i < np; i++) W += pv[i].hi - pv[i].lo;
     double scale = 2.0 * t.s0 * t.width * W, B = GAUSS_FIRST * scale, lower = 0.0;
     alf__tents_free(&t);
+    alf__mem_give(&run->mem, kb);
     alf__gauss_rule rule = {0}, next;
     int res = 1;
     for (int pass = 0; pass < GAUSS_PASSES; pass++) {
@@ -277,6 +286,14 @@ static int plan_gauss(const alf_gather *g, axis *a, alf_axis_plan *p, const alf_
             res = -(int)alf__fail(err, ALF_ERR_ALLOC,
                                   "gather: %ld samples per axis requested (Gauss-Legendre, fmax %.3g /m); limit is %d",
                                   rule.nodes, p->fmax, MAX_SAMPLES_PER_AXIS);
+            break;
+        }
+        /* the fill frees the last pass's samples before it allocates */
+        alf__mem_give(&run->mem, a->x ? alf__sample_bytes(a->n) : 0.0);
+        run->mem.pending[k] = 0.0;
+        if (alf__mem_take(&run->mem, alf__sample_bytes((double)alf__gauss_count(pv, np, rule.order, rule.panel)),
+                          k ? "y samples" : "x samples")) {
+            res = -(int)ALF_ERR_ALLOC;
             break;
         }
         if (alf__gauss_fill(a, pv, np, &rule)) {
@@ -291,6 +308,7 @@ static int plan_gauss(const alf_gather *g, axis *a, alf_axis_plan *p, const alf_
         B = fmax(nb, GAUSS_FLOOR * scale);
     }
     free(pv);
+    alf__mem_give(&run->mem, pb);
     if (res < 0) return res;
     if (!rule.order) return 0;   /* no rule met even the first bound: the midpoint rule */
     p->gauss_order = rule.order;
@@ -301,7 +319,7 @@ static int plan_gauss(const alf_gather *g, axis *a, alf_axis_plan *p, const alf_
 }
 
 alf_result alf__plan_axis_size(alf_gather *g, axis *a, alf_axis_plan *p, const alf_gather_desc *d, int k, double tol,
-                               axis_size *sz, alf_error *err)
+                               axis_size *sz, alf__mem *mem, alf_error *err)
 {
     double Xlo = d->receivers.lo[k], Xhi = d->receivers.hi[k];
     double Zlo = d->receivers.lo[2], Zhi = d->receivers.hi[2];
@@ -333,8 +351,11 @@ alf_result alf__plan_axis_size(alf_gather *g, axis *a, alf_axis_plan *p, const a
     int floor_m = kink_floor(2 * goal);
     double width = 0.0;
     for (int i = 0; i < niv; i++) width += iv[i].hi - iv[i].lo;
+    double mb = alf__alloc(sizeof(int) * (double)niv);
+    if (alf__mem_take(mem, mb, k ? "y intervals' counts" : "x intervals' counts")) return ALF_ERR_ALLOC;
     int *m = malloc(sizeof *m * (size_t)(niv > 0 ? niv : 1));
     if (!m) return alf__fail(err, ALF_ERR_ALLOC, "gather: out of memory");
+    sz->m_bytes = mb;
     int total = 0, nyq = 0, under = 0;
     for (int i = 0; i < niv; i++) {
         double w = iv[i].hi - iv[i].lo;
@@ -354,6 +375,8 @@ alf_result alf__plan_axis_size(alf_gather *g, axis *a, alf_axis_plan *p, const a
             double md = fmax(ceil(margin * 2.0 * w * p->fmax), (double)floor_m);
             if (!((double)total + md <= (double)MAX_SAMPLES_PER_AXIS)) {
                 free(m);
+                sz->m_bytes = 0.0;
+                alf__mem_give(mem, mb);
                 return alf__fail(err, ALF_ERR_ALLOC, "gather: %.3g samples per axis requested (fmax %.3g /m); limit is %d",
                                  (double)total + md, p->fmax, MAX_SAMPLES_PER_AXIS);
             }
@@ -365,6 +388,7 @@ alf_result alf__plan_axis_size(alf_gather *g, axis *a, alf_axis_plan *p, const a
     }
     sz->m = m;
     sz->total = total, sz->nyq = nyq, sz->under = under;
+    mem->pending[k] = alf__sample_bytes(total); /* the criterion's count: the rule's may differ */
     /* Probing costs PROBE_RECEIVERS receivers at M and 3M: skip it where that
      * is more than the criterion's own count can be trusted to need (and fail
      * fast on counts past the limit). */
@@ -424,6 +448,9 @@ alf_result alf__plan_axis_sample(alf_gather *g, axis *a, alf_axis_plan *p, const
     (void)tol; /* the axis's own share, p->tol (alf__plan_axis_size set it), is what it holds */
     sz->m = NULL;
     if (niv == 0) return ALF_OK;
+    /* m is freed on every way out below: its bytes are given back now */
+    alf__mem_give(&run->mem, sz->m_bytes);
+    sz->m_bytes = 0.0;
     /* The criterion is a bound from the integrand's frequency; the rule's
      * actual error depends on more (kinks, endpoints, the zone). So check it:
      * at probe receivers compare M samples with 3M (error ~ 1/M^2, so
@@ -435,7 +462,7 @@ alf_result alf__plan_axis_sample(alf_gather *g, axis *a, alf_axis_plan *p, const
      * a-priori bound at every receiver, no probes */
     if (d->samples == 0 && g->levels == 1) {
         double slope = 1.0 / Zlo + (a->psrc ? 1.0 / a->zs : 0.0);
-        int r = plan_gauss(g, a, p, d, k, iv, niv, sz->theta, slope, goal, err);
+        int r = plan_gauss(g, a, p, d, k, iv, niv, sz->theta, slope, goal, run, err);
         if (r) {
             free(m);
             run->probe_left[k] = 0.0;
@@ -478,6 +505,12 @@ alf_result alf__plan_axis_sample(alf_gather *g, axis *a, alf_axis_plan *p, const
         free(m);
         return alf__fail(err, ALF_ERR_ALLOC, "gather: %d samples per axis requested (fmax %.3g /m); limit is %d",
                          total, p->fmax, MAX_SAMPLES_PER_AXIS);
+    }
+    alf__mem_give(&run->mem, a->x ? alf__sample_bytes(a->n) : 0.0);
+    run->mem.pending[k] = 0.0;
+    if (alf__mem_take(&run->mem, alf__sample_bytes(total), k ? "y samples" : "x samples")) {
+        free(m);
+        return ALF_ERR_ALLOC;
     }
     if (fill_samples(a, g, iv, niv, m, total)) {
         free(m);
@@ -575,6 +608,7 @@ alf_result alf__build_table(alf_gather *g, axis *a, alf_axis_plan *p, const alf_
 {
     double l = g->lambda, Xlo = d->receivers.lo[k];
     run->table_nodes[k] = 0.0;
+    run->mem.pending[2 + k] = 0.0;
     if (a->n == 0 && a->npt == 0) {
         p->table = ALF_TABLE_OPEN;
         return ALF_OK;
@@ -596,6 +630,9 @@ alf_result alf__build_table(alf_gather *g, axis *a, alf_axis_plan *p, const alf_
         p->table = ALF_TABLE_DEARER;
         return ALF_OK;
     }
+    if (alf__mem_take(&run->mem, alf__alloc((double)tn * (double)tnz * sizeof *a->tab),
+                      k ? "y X x 1/Z table" : "x X x 1/Z table"))
+        return ALF_ERR_ALLOC;
     a->tab = malloc(sizeof *a->tab * (size_t)tn * (size_t)tnz);
     if (!a->tab) return ALF_ERR_ALLOC;
     a->tn = (int)tn;

@@ -196,22 +196,45 @@ void alf_gather_set_destroy(alf_gather_set *s)
     free(s);
 }
 
-/* The desc as the set keys it: the progress hook is no part of a plan. */
+/* The desc as the set keys it: the progress hook and the memory cap are no
+ * part of a plan. */
 static alf_gather_desc set_key(const alf_gather_desc *d)
 {
     alf_gather_desc k;
     memcpy(&k, d, sizeof k); /* padding too: the set compares bytes */
     k.progress = NULL;
+    k.max_bytes = 0.0;
     return k;
 }
 
+double alf__gather_set_bytes(void) { return alf__alloc(sizeof(alf_gather_set)); }
+
 alf_result alf_gather_set_update(alf_gather_set *s, const alf_gather_desc *descs, int n, int *kept_out,
                                  int *planned_out, alf_error *err)
+{
+    return alf__gather_set_update(s, descs, n, alf__gather_set_bytes(), "descs[0].max_bytes", kept_out, planned_out,
+                                  err);
+}
+
+/* Bytes of the gathers in next[0 .. n) made or kept so far. */
+static double set_held(const kept *next, int n)
+{
+    double b = 0.0;
+    for (int i = 0; i < n; i++)
+        if (next[i].g) b += alf_gather_get_plan(next[i].g)->bytes;
+    return b;
+}
+
+alf_result alf__gather_set_update(alf_gather_set *s, const alf_gather_desc *descs, int n, double base,
+                                  const char *field, int *kept_out, int *planned_out, alf_error *err)
 {
     if (!s || (n > 0 && !descs))
         return alf__fail(err, ALF_ERR_PARAM, "gather set update: %s is NULL", !s ? "the set" : "descs");
     if (n < 0 || n > ALF_GATHER_SET_MAX)
         return alf__fail(err, ALF_ERR_PARAM, "gather set update: n = %d is outside [0, %d]", n, ALF_GATHER_SET_MAX);
+    double cap = 0.0;
+    alf_result r0 = n > 0 ? alf__max_bytes(err, field, descs[0].max_bytes, &cap) : ALF_OK;
+    if (r0) return r0;
     kept next[ALF_GATHER_SET_MAX];
     int taken[ALF_GATHER_SET_MAX] = {0}, nk = 0, np = 0;
     for (int i = 0; i < n; i++) {
@@ -225,6 +248,12 @@ alf_result alf_gather_set_update(alf_gather_set *s, const alf_gather_desc *descs
                 break;
             }
     }
+    /* the kept gathers count against the cap first (a smaller cap than they
+     * were made under refuses them, as a fresh set would) */
+    double held = base + set_held(next, n);
+    if (n > 0 && held > cap)
+        return alf__fail(err, ALF_ERR_ALLOC, "gather set update: the %d kept gathers need %.4g MB, over the memory cap "
+                         "of %.4g MB (%s)", nk, held / (1024.0 * 1024.0), cap / (1024.0 * 1024.0), field);
     /* descs[0]'s hook reports the whole update, a gather made a unit */
     alf__prog pr;
     alf__prog_begin(&pr, n > 0 ? descs[0].progress : NULL, 0.0);
@@ -238,8 +267,9 @@ alf_result alf_gather_set_update(alf_gather_set *s, const alf_gather_desc *descs
         alf_gather_desc d = next[i].d;
         alf__share sh;
         d.progress = alf__share_begin(&sh, &pr, np, 1.0);
+        d.max_bytes = cap;
         alf_error ge;
-        if ((r = alf_gather_create(&d, &next[i].g, &ge)))
+        if ((r = alf__gather_create(&d, base + set_held(next, n), field, &next[i].g, &ge)))
             alf__fail(err, r, "gather %d (%.1f nm): %s", i, descs[i].lambda * 1e9, ge.msg);
         else np++;
     }

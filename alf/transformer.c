@@ -77,6 +77,17 @@ void alf_transformer_destroy(alf_transformer *t)
     free(t);
 }
 
+double alf__transformer_bytes(const alf_transformer *t)
+{
+    if (!t) return 0.0;
+    /* slit_support allocates a slot for every term before merging */
+    double niv = t->kind == ALF_TX_SLITS || t->kind == ALF_TX_BIN_GRATING ? 2.0 * t->nslit - 1.0 : 1.0;
+    double b = alf__alloc(sizeof *t);
+    if (t->iv) b += alf__alloc(niv * sizeof *t->iv);
+    if (t->tab) b += alf__alloc((double)t->info.nx * t->info.ntheta * sizeof *t->tab);
+    return b;
+}
+
 /* Sorted, merged intervals [c - w/2, c + w/2] for the slits' own terms and
  * their midpoint cross terms (centres c0 + k s / 2, k = 0 .. 2n - 2). */
 static alf_result slit_support(alf_transformer *t)

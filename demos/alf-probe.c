@@ -19,7 +19,7 @@ static void usage(FILE *f)
           "                 --wavelength NM [--source plane [--source-direction POLAR,AZIMUTH]\n"
           "                 | --source point --source-distance MM [--source-offset X,Y]]\n"
           "                 [--method brute|separable|table] [--model paraxial|exact] [--samples auto|N]\n"
-          "                 [--tol T] [--explain]\n"
+          "                 [--tol T] [--max-memory MB] [--explain]\n"
           "\n"
           "Reads lines 'X Y Z' (mm, occluder frame, Z > 0 downstream) on stdin and writes\n"
           "'X Y Z I' per line, I the irradiance relative to the illumination at the occluder\n"
@@ -42,7 +42,9 @@ static void usage(FILE *f)
           "                         (direction cosines, Rayleigh-Sommerfeld's weights; needs --method brute)\n"
           "  --samples auto|N       occluder samples per axis: the planner's choice (default) or N\n"
           "  --tol T                planner's target error relative to peak (default 1e-4)\n"
-          "  --explain              print the planner's choices on stderr\n"
+          "  --explain              print the planner's choices on stderr (and the memory it took)\n"
+          "  --max-memory MB        refuse a plan needing more memory, the points and their results\n"
+          "                         included (default: half the machine's); exit 2, nothing on stdout\n"
           "Exit status: 0 on success, 2 on bad flags or input (nothing written to stdout).\n",
           f);
 }
@@ -51,7 +53,7 @@ static const char prog[] = "alf-probe";
 
 typedef struct options {
     const char *aperture, *source;
-    double width, height, sep, lambda_nm, zs_mm, tol;
+    double width, height, sep, lambda_nm, zs_mm, tol, max_mb;
     double dir_deg[2], offset_mm[2];
     int has_dir, has_offset;
     int count, samples, method, model, explain; /* the lengths stay 0 until given: positive() takes none <= 0 */
@@ -90,6 +92,7 @@ static int parse_flag(void *ctx, const char *f, const char *v)
         return cli_pair(prog, f, v, names, "mm", lo, hi, open, o->offset_mm);
     }
     else if (!strcmp(f, "--tol")) return positive(f, v, &o->tol);
+    else if (!strcmp(f, "--max-memory")) return cli_max_memory(prog, f, v, &o->max_mb);
     else if (!strcmp(f, "--count")) {
         if (!cli_long(v, 1, 100000, &n)) return !cli_fail(prog, "--count must be an integer in [1, 100000], got '%s'", v);
         o->count = (int)n;
@@ -238,15 +241,31 @@ int main(int argc, char **argv)
             if (v > d.receivers.hi[k]) d.receivers.hi[k] = v;
         }
 
+    /* the cap: the points read and their results (held while the gather
+     * is), and what they leave is the gather's, checked before it allocates */
+    double cap = cli_memory_cap(o.max_mb), mine = (double)n * 4 * sizeof(double);
+    if (mine > cap) {
+        free(pts);
+        return cli_fail(prog, "%zu points need about %.4g MB, over the memory cap of %.4g MB%s", n, mine / 1048576.0,
+                        cap / 1048576.0, cli_memory_why(o.max_mb));
+    }
+    d.max_bytes = fmax(cap - mine, 1.0); /* 0 would be the default: 1 byte refuses any plan */
     alf_gather *g;
     alf_error e;
     if (alf_gather_create(&d, &g, &e)) {
-        fprintf(stderr, "alf-probe: %s\n", e.msg);
+        fprintf(stderr, "alf-probe: %s%s\n", e.msg,
+                e.code != ALF_ERR_ALLOC ? "" : o.max_mb > 0 ? " (the cap: --max-memory less the points)"
+                                                            : " (the cap: half this machine's memory less the points; "
+                                                              "--max-memory to change it)");
         free(pts);
         return 2;
     }
     const alf_plan *plan = alf_gather_get_plan(g);
-    if (o.explain) fprintf(stderr, "alf-probe: %s\n", plan->reason);
+    if (o.explain) {
+        fprintf(stderr, "alf-probe: %s\n", plan->reason);
+        fprintf(stderr, "alf-probe: memory: the gather %.4g MB and the points %.4g MB, of the cap %.4g MB\n",
+                plan->bytes / 1048576.0, mine / 1048576.0, cap / 1048576.0);
+    }
     if (plan->undersampled)
         fprintf(stderr, "alf-probe: warning: --samples %d is below the sampling criterion (%d, %d per axis): expect aliasing\n",
                 o.samples, plan->x.nyquist, plan->y.nyquist);

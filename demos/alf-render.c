@@ -31,7 +31,7 @@ static void usage(FILE *f)
           "  --explain               print the planner's choices and reasons\n"
           "  --quiet                 no progress on stderr (shown for work over a second: the colour\n"
           "                          test, the planner - with its estimate first - and the frames)\n"
-          "  --max-memory MB         refuse a render needing more (default: half the machine's memory)\n"
+          CLI_MAX_MEMORY_HELP
           "Gather:\n"
           "  --method M              brute (the paper's 2D loop), separable, table (default)\n"
           "  --samples auto|N        occluder samples per axis (default: the planner's)\n"
@@ -85,6 +85,8 @@ static void explain_frame(const eng_scene *s, const alf_spectrum_choice *wl, con
         return;
     }
     printf("  plan: %s\n", f->plan.reason);
+    printf("  memory: frame buffers %.4g MB; the first wavelength's gather %.4g MB, under the optics' cap %.4g MB\n",
+           eng_scene_bytes(s) / 1048576.0, f->plan.bytes / 1048576.0, f->plan.max_bytes / 1048576.0);
     if (s->shading != ENG_SHADE_SURFACE) {
         printf("  filtering: none; %s\n", s->shading == ENG_SHADE_LENS_EDGE
                                                ? "the lens's edge response is integrated per sensor column"
@@ -146,7 +148,7 @@ static int parse_flag(void *ctx, const char *f, const char *v)
         else if (!strcmp(v, "log")) o->tonemap = ENG_TONE_LOG;
         else return !cli_fail(prog, "--tonemap must be exposure or log, got '%s'", v);
     } else if (!strcmp(f, "--log-range")) return cli_num(prog, f, v, 0.1, 20, &o->log_range);
-    else if (!strcmp(f, "--max-memory")) return cli_num(prog, f, v, 1, 1e9, &o->max_mb);
+    else if (!strcmp(f, "--max-memory")) return cli_max_memory(prog, f, v, &o->max_mb);
     else return !cli_fail(prog, "unknown flag '%s' (see --help)", f);
     return 1;
 }
@@ -269,7 +271,11 @@ static int render_one(const options *o, const eng_scene *s, const alf_spectrum_c
     if (r) {
         cli_progress_end(&pr->bar);
         if (e.code == ENG_ERR_CANCELLED) return 0; /* the caller reports the signal */
-        fprintf(stderr, "alf-render: %s\n", e.msg);
+        fprintf(stderr, "alf-render: %s%s\n", e.msg,
+                e.code != ENG_ERR_ALLOC ? ""
+                : o->max_mb > 0 ? " (the cap: what --max-memory leaves after the frame's buffers)"
+                                : " (the cap: what half this machine's memory leaves after the frame's buffers; "
+                                  "--max-memory to change it)");
         return 2;
     }
     char name[4096];
@@ -297,14 +303,17 @@ static int render_one(const options *o, const eng_scene *s, const alf_spectrum_c
     return 0;
 }
 
-/* The render's memory against the cap, before anything is allocated. */
-static int memory_check(const options *o, const eng_scene *s)
+/* The render's memory against the cap, before anything is allocated: the
+ * frame's buffers here, and what they leave is the optics' cap
+ * (s->render.max_bytes), which their planner checks before it allocates
+ * samples and tables. */
+static int memory_check(const options *o, eng_scene *s)
 {
-    double need = eng_scene_bytes(s), cap = o->max_mb > 0 ? o->max_mb * 1048576.0 : cli_memory_default();
+    double need = eng_scene_bytes(s), cap = cli_memory_cap(o->max_mb);
+    s->render.max_bytes = fmax(cap - need, 1.0); /* 0 would be the default: 1 byte refuses any plan */
     if (need <= cap) return 0;
     return cli_fail(prog, "%dx%d at %d wavelengths needs about %.0f MB, over the memory cap of %.0f MB%s", s->render.w,
-                    s->render.h, s->spectrum.n, need / 1048576.0, cap / 1048576.0,
-                    o->max_mb > 0 ? " (--max-memory)" : " (half this machine's memory; --max-memory to change it)");
+                    s->render.h, s->spectrum.n, need / 1048576.0, cap / 1048576.0, cli_memory_why(o->max_mb));
 }
 
 int main(int argc, char **argv)

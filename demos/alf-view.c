@@ -66,7 +66,7 @@ static void usage(FILE *f)
     fputs("usage: alf-view [SCENE|FILE.json] [overrides] [--res WxH] [--scale N] [--budget-ms MS]\n"
           "                [--budget-samples N] [--method brute|separable|table] [--no-temporal]\n"
           "                [--frames N] [--screenshot FILE.png --screenshot-after N]\n"
-          "                [--script FILE] [--record FILE] [--verbose]\n"
+          "                [--script FILE] [--record FILE] [--verbose] [--max-memory MB]\n"
           "       alf-view [SCENE|FILE.json] --headless --frames N [--script FILE] [--dump-dir DIR]\n"
           "                [--budget-samples N] [--res WxH] [overrides]\n"
           "\n"
@@ -92,6 +92,8 @@ static void usage(FILE *f)
           "  --screenshot-after N    N (default 10), then quit\n"
           "  --record FILE           write the input as a script (format below)\n"
           "  --verbose               print the status of each frame that refines\n"
+          CLI_MAX_MEMORY_HELP
+          "                          (the frame and the accumulator at --res, and the plans' tables)\n"
           "Headless (no window; SDL's dummy video driver):\n"
           "  --headless --frames N   run N frames, time step 1/30 s\n"
           "  --script FILE           input events to replay (also in a window)\n"
@@ -119,8 +121,8 @@ static void usage(FILE *f)
           "Example:  0 # closer fringes (slits further apart), then 10 nm redder\n"
           "          3 key '\n"
           "          5 key n\n"
-          "Exit status: 0 on success, 2 on bad flags, a bad scene file or a bad script line\n"
-          "(the message names it), 1 when SDL or a file write fails.\n",
+          "Exit status: 0 on success, 2 on bad flags, a bad scene file, a bad script line\n"
+          "(the message names it) or a view over the memory cap, 1 when SDL or a file write fails.\n",
           f);
 }
 
@@ -249,6 +251,7 @@ typedef struct view {
     double exact_ms;            /* measured (window) or estimated (headless) */
     int quit, shot_request;
     int verbose;                /* windowed: print each stepped frame's status */
+    double max_mb;              /* --max-memory (0: half the machine's) */
     char msg[320];
 } view;
 
@@ -300,6 +303,23 @@ static void state_init(scene_state *ss, const eng_scene *s)
     }
 }
 
+/* The memory a view of s holds: the frame and the accumulator at --res
+ * (eng_scene_bytes, eng_accum_bytes) and the optics' plans, which the
+ * exact frame's renderer and the accumulator's hold at once: each gets
+ * half of what the buffers leave of --max-memory (s->render.max_bytes).
+ * ENG_ERR_ALLOC with the estimate and the cap when the buffers pass it. */
+static eng_result view_memory(const view *v, eng_scene *s, eng_error *e)
+{
+    double cap = cli_memory_cap(v->max_mb), need = eng_scene_bytes(s) + eng_accum_bytes(s);
+    if (need > cap) {
+        snprintf(e->msg, sizeof e->msg, "%dx%d at %d wavelengths needs about %.0f MB, over the memory cap of %.0f MB%s",
+                 s->render.w, s->render.h, s->spectrum.n, need / 1048576.0, cap / 1048576.0, cli_memory_why(v->max_mb));
+        return e->code = ENG_ERR_ALLOC;
+    }
+    s->render.max_bytes = fmax(0.5 * (cap - need), 1.0); /* 0 would be the default: 1 byte refuses any plan */
+    return ENG_OK;
+}
+
 /* Builds scene `cur` with its state into *out; *out is untouched on failure. */
 static eng_result view_build(view *v, int cur, eng_scene *out, eng_error *e)
 {
@@ -345,6 +365,7 @@ static eng_result view_build(view *v, int cur, eng_scene *out, eng_error *e)
     }
     if (is_animated(&s)) s.time = ss->time;
     if ((r = eng_scene_check(&s, e))) return r;
+    if ((r = view_memory(v, &s, e))) return r;
     if (s.spectrum_auto) {
         /* White light's count is planned once, when it is switched on (or
          * the scene first shown): replanning at every key would stall the
@@ -356,6 +377,8 @@ static eng_result view_build(view *v, int cur, eng_scene *out, eng_error *e)
         } else {
             s.spectrum = ss->wl, s.spectrum_auto = 0;
         }
+        /* the count chosen sets the buffers */
+        if ((r = view_memory(v, &s, e))) return r;
     }
     *out = s;
     return ENG_OK;
@@ -1210,6 +1233,13 @@ static void print_status(const view *v)
     printf("\n");
 }
 
+/* After a plan's refusal: where its cap came from. */
+static const char *memory_tail(const view *v)
+{
+    return v->max_mb > 0 ? " (half of what --max-memory leaves after the buffers)"
+                         : " (half of what half this machine's memory leaves after the buffers; --max-memory to change it)";
+}
+
 static int run_headless(view *v, const options *o, const script_event *ev, int nev)
 {
     int next = 0;
@@ -1224,8 +1254,8 @@ static int run_headless(view *v, const options *o, const script_event *ev, int n
         if (v->quit) break;
         v->stepped = 0;
         if ((v->dirty || !v->st.converged) && view_step(v, &e)) {
-            fprintf(stderr, "alf-view: frame %ld: %s\n", v->frame, e.msg);
-            return 1;
+            fprintf(stderr, "alf-view: frame %ld: %s%s\n", v->frame, e.msg, e.code == ENG_ERR_ALLOC ? memory_tail(v) : "");
+            return e.code == ENG_ERR_ALLOC ? 2 : 1;
         }
         if (o->dump_dir) {
             snprintf(path, sizeof path, "%s/frame%04ld.png", o->dump_dir, v->frame);
@@ -1264,8 +1294,9 @@ static int run_window(view *v, const options *o, const script_event *ev, int nev
         v->stepped = 0;
         if (v->dirty || !v->st.converged) {
             if (view_step(v, &e)) {
-                fprintf(stderr, "alf-view: frame %ld: %s\n", v->frame, e.msg);
-                rc = 1;
+                fprintf(stderr, "alf-view: frame %ld: %s%s\n", v->frame, e.msg,
+                        e.code == ENG_ERR_ALLOC ? memory_tail(v) : "");
+                rc = e.code == ENG_ERR_ALLOC ? 2 : 1;
                 break;
             }
             window_upload(&wd, v->f->png);
@@ -1335,6 +1366,7 @@ static int parse_flag(void *ctx, const char *f, const char *val)
     } else if (!strcmp(f, "--script")) o->script = val;
     else if (!strcmp(f, "--record")) o->record = val;
     else if (!strcmp(f, "--dump-dir")) o->dump_dir = val;
+    else if (!strcmp(f, "--max-memory")) return cli_max_memory(prog, f, val, &v->max_mb);
     else return !cli_fail(prog, "unknown flag '%s' (see --help)", f);
     return 1;
 }

@@ -310,10 +310,16 @@ int cli_signal_caught(void) { return caught_signal != 0; }
 
 int cli_signal_status(void) { return 128 + (caught_signal ? (int)caught_signal : SIGINT); }
 
-double cli_memory_default(void)
+int cli_max_memory(const char *prog, const char *flag, const char *s, double *mb)
 {
-    long pages = sysconf(_SC_PHYS_PAGES), size = sysconf(_SC_PAGE_SIZE);
-    return pages > 0 && size > 0 ? 0.5 * (double)pages * (double)size : 4.0 * 1024 * 1024 * 1024;
+    return cli_num(prog, flag, s, 1, 1e9, mb);
+}
+
+double cli_memory_cap(double mb) { return mb > 0 ? mb * 1048576.0 : alf_memory_default(); }
+
+const char *cli_memory_why(double mb)
+{
+    return mb > 0 ? " (--max-memory)" : " (half this machine's memory; --max-memory to change it)";
 }
 
 static double wall(void)

@@ -116,7 +116,13 @@ void cli_signals_catch(void);
 int cli_signal_caught(void);
 int cli_signal_status(void);
 
-/* Half the machine's memory, in bytes (the default memory cap). */
-double cli_memory_default(void);
+/* --max-memory MB, the programs' memory cap: parsed and range-checked
+ * (1 to 1e9 MB; a message naming the flag and the value otherwise), its
+ * help line, and the cap in bytes (0, the flag not given: half the
+ * machine's memory, alf_memory_default). The refusal's tail says which. */
+int cli_max_memory(const char *prog, const char *flag, const char *s, double *mb);
+#define CLI_MAX_MEMORY_HELP "  --max-memory MB         refuse work needing more memory (default: half the machine's)\n"
+double cli_memory_cap(double mb);
+const char *cli_memory_why(double mb);
 
 #endif

@@ -56,6 +56,13 @@ static int history_alloc(history *h, size_t n, int nl)
     return h->acc && h->loc && h->lev;
 }
 
+double eng_accum_bytes(const eng_scene *s)
+{
+    double px = (double)s->render.w * s->render.h, nl = s->spectrum.n;
+    double hist = px * (nl * 4 * sizeof(double) + 3 * sizeof(double) + sizeof(signed char));
+    return 2 * hist + px * (1 + sizeof(double)) + eng_scene_bytes(s);
+}
+
 eng_result eng_accum_create(int w, int h, eng_accum **out, eng_error *err)
 {
     *out = NULL;

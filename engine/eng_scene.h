@@ -82,6 +82,12 @@ typedef struct eng_render_settings {
     double log_range;       /* ENG_TONE_LOG: decades shown below the frame's peak; 0: 4 */
     int tile;               /* 0: 64 */
     int levels;             /* progressive levels of the gather (alf_gather_desc.levels); 0: 1 */
+    double max_bytes;       /* memory cap of the optics' gathers, bytes (alf_effect_desc.max_bytes, every
+                               wavelength's together; the lens's and the fabric's gather sets likewise;
+                               each of the colour test's gathers): a plan over it fails with
+                               ENG_ERR_ALLOC and its message. 0: half the machine's memory. Not in scene
+                               files: the program's (alf-render and alf-view give --max-memory less
+                               eng_scene_bytes) */
 } eng_render_settings;
 
 typedef struct eng_scene {
@@ -264,6 +270,11 @@ void eng_accum_destroy(eng_accum *a);
 eng_result eng_accum_step(eng_accum *a, const eng_scene *s, long budget, int temporal, eng_frame *f,
                           eng_error *err);
 eng_accum_status eng_accum_get_status(const eng_accum *a);
+/* Bytes an accumulator at s's render size and wavelengths allocates: its
+ * two histories, masks and credits, and its renderer's G-buffer, masks and
+ * shadow map as eng_scene_bytes counts them (the frame's part with them: an
+ * over-count of 4 nl + 15 bytes a pixel); its plan's gathers on top. */
+double eng_accum_bytes(const eng_scene *s);
 
 #ifdef __cplusplus
 }

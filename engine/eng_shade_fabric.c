@@ -29,6 +29,7 @@ eng_result eng_fabric_desc(const eng_scene *s, int w, int h, double lam, alf_gat
     d->method = ALF_METHOD_SEPARABLE;
     d->samples = s->render.samples;
     d->tol = s->render.tol > 0 ? s->render.tol : FABRIC_TOL;
+    d->max_bytes = s->render.max_bytes;
     double reach = FABRIC_REACH * fmax(tx, ty);
     d->receivers.lo[0] = d->receivers.lo[1] = -reach * *Z;
     d->receivers.hi[0] = d->receivers.hi[1] = reach * *Z;

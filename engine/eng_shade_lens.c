@@ -18,6 +18,7 @@ static eng_result edge_rows(const eng_scene *s, const alf_spectrum *sp, alf_gath
                           s->render.tol, &descs[l], &ae))
             return eng_fail_alf(err, &ae, "%s", s->name);
         descs[l].progress = progress;
+        descs[l].max_bytes = s->render.max_bytes; /* the set's cap, over all its gathers */
     }
     alf_gather_set *own = NULL;
     if (!set && alf_gather_set_create(&own, &ae)) return eng_fail_alf(err, &ae, "%s", s->name);

@@ -140,6 +140,7 @@ void eng_scene_effect_desc(const eng_scene *s, alf_method method, int levels, in
     d->shade_all = s->planar_screen;
     d->fixed_receivers = s->planar_screen;
     d->keep_inside = keep_inside;
+    d->max_bytes = s->render.max_bytes;
 }
 
 static eng_result effect_update(eng_surface *sf, const eng_scene *s, alf_method method, int levels, int keep_inside,
