@@ -188,6 +188,31 @@ static int read_points(double **out, size_t *n_out)
     return 0;
 }
 
+/* The gather under the memory cap: the points read and their results
+ * (held while the gather is) first, and what they leave is the gather's,
+ * which its planner checks before it allocates. 0, or the exit status
+ * after a message. */
+static int create_gather(const options *o, alf_gather_desc *d, size_t n, alf_gather **g)
+{
+    double cap = cli_memory_cap(o->max_mb), mine = (double)n * 4 * sizeof(double);
+    if (mine > cap)
+        return cli_fail(prog, "%zu points need about %.4g MB, over the memory cap of %.4g MB%s", n, mine / 1048576.0,
+                        cap / 1048576.0, cli_memory_why(o->max_mb));
+    d->max_bytes = fmax(cap - mine, 1.0); /* 0 would be the default: 1 byte refuses any plan */
+    alf_error e;
+    if (alf_gather_create(d, g, &e)) {
+        fprintf(stderr, "alf-probe: %s%s\n", e.msg,
+                e.code != ALF_ERR_ALLOC ? "" : o->max_mb > 0 ? " (the cap: --max-memory less the points)"
+                                                             : " (the cap: half this machine's memory less the points; "
+                                                               "--max-memory to change it)");
+        return 2;
+    }
+    if (o->explain)
+        fprintf(stderr, "alf-probe: memory: the gather %.4g MB and the points %.4g MB, of the cap %.4g MB\n",
+                alf_gather_get_plan(*g)->bytes / 1048576.0, mine / 1048576.0, cap / 1048576.0);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     options o = {.source = "plane", .count = 2, .method = ALF_METHOD_SEPARABLE};
@@ -241,31 +266,13 @@ int main(int argc, char **argv)
             if (v > d.receivers.hi[k]) d.receivers.hi[k] = v;
         }
 
-    /* the cap: the points read and their results (held while the gather
-     * is), and what they leave is the gather's, checked before it allocates */
-    double cap = cli_memory_cap(o.max_mb), mine = (double)n * 4 * sizeof(double);
-    if (mine > cap) {
-        free(pts);
-        return cli_fail(prog, "%zu points need about %.4g MB, over the memory cap of %.4g MB%s", n, mine / 1048576.0,
-                        cap / 1048576.0, cli_memory_why(o.max_mb));
-    }
-    d.max_bytes = fmax(cap - mine, 1.0); /* 0 would be the default: 1 byte refuses any plan */
     alf_gather *g;
-    alf_error e;
-    if (alf_gather_create(&d, &g, &e)) {
-        fprintf(stderr, "alf-probe: %s%s\n", e.msg,
-                e.code != ALF_ERR_ALLOC ? "" : o.max_mb > 0 ? " (the cap: --max-memory less the points)"
-                                                            : " (the cap: half this machine's memory less the points; "
-                                                              "--max-memory to change it)");
+    if ((rc = create_gather(&o, &d, n, &g))) {
         free(pts);
-        return 2;
+        return rc;
     }
     const alf_plan *plan = alf_gather_get_plan(g);
-    if (o.explain) {
-        fprintf(stderr, "alf-probe: %s\n", plan->reason);
-        fprintf(stderr, "alf-probe: memory: the gather %.4g MB and the points %.4g MB, of the cap %.4g MB\n",
-                plan->bytes / 1048576.0, mine / 1048576.0, cap / 1048576.0);
-    }
+    if (o.explain) fprintf(stderr, "alf-probe: %s\n", plan->reason);
     if (plan->undersampled)
         fprintf(stderr, "alf-probe: warning: --samples %d is below the sampling criterion (%d, %d per axis): expect aliasing\n",
                 o.samples, plan->x.nyquist, plan->y.nyquist);
