@@ -26,6 +26,10 @@ static void usage(FILE *f)
           "  --exr FILE              linear OpenEXR, 32-bit float: Y irradiance for one wavelength,\n"
           "                          else RGB linear sRGB (the PFM's numbers)\n"
           "  --res WxH               resolution (default 512x512)\n"
+          "  --inset on|off          the PNG's inset: the lit spot seen head-on by a second camera,\n"
+          "                          a third of the width, its own auto exposure (default: the\n"
+          "                          scene's; on for box); the PFM and EXR keep the main view\n"
+          "  --inset-pfm FILE        the inset's raw PFM, as --pfm (needs the inset)\n"
           "  --frames N              render N frames of the animation (time step 1/30 s)\n"
           "  --out-pattern PAT       printf pattern for frame files, e.g. 'f%04d.png'\n"
           "  --explain               print the planner's choices and reasons\n"
@@ -110,7 +114,8 @@ static void explain_frame(const eng_scene *s, const alf_spectrum_choice *wl, con
 }
 
 typedef struct options {
-    const char *scene, *out, *pfm, *exr, *pattern;
+    const char *scene, *out, *pfm, *exr, *pattern, *inset_pfm;
+    int inset;                  /* -1: the scene's, else 0 or 1 */
     int w, h, frames, method, samples, explain, tonemap, scene_flags, levels, quiet;
     double exposure, tol, log_range, max_mb;
     eng_scene_overrides ov;
@@ -125,6 +130,12 @@ static int parse_flag(void *ctx, const char *f, const char *v)
     if (!strcmp(f, "-o") || !strcmp(f, "--output")) o->out = v;
     else if (!strcmp(f, "--pfm")) o->pfm = v;
     else if (!strcmp(f, "--exr")) o->exr = v;
+    else if (!strcmp(f, "--inset-pfm")) o->inset_pfm = v;
+    else if (!strcmp(f, "--inset")) {
+        if (!strcmp(v, "on")) o->inset = 1;
+        else if (!strcmp(v, "off")) o->inset = 0;
+        else return !cli_fail(prog, "--inset must be on or off, got '%s'", v);
+    }
     else if (!strcmp(f, "--out-pattern")) o->pattern = v;
     else if (!strcmp(f, "--res")) return cli_res(prog, v, ENG_MAX_DIM, &o->w, &o->h);
     else if (!strcmp(f, "--frames")) {
@@ -164,6 +175,11 @@ static int check_args(const options *o)
     if (o->pfm && o->frames > 1) return cli_fail(prog, "--pfm writes one frame; use it without --frames (got --frames)");
     if (o->exr && !cli_ends_with(o->exr, ".exr")) return cli_fail(prog, "--exr '%s' must name a .exr file", o->exr);
     if (o->exr && o->frames > 1) return cli_fail(prog, "--exr writes one frame; use it without --frames (got --frames)");
+    if (o->inset_pfm && !cli_ends_with(o->inset_pfm, ".pfm"))
+        return cli_fail(prog, "--inset-pfm '%s' must name a .pfm file", o->inset_pfm);
+    if (o->inset_pfm && o->frames > 1)
+        return cli_fail(prog, "--inset-pfm writes one frame; use it without --frames (got --frames)");
+    if (o->inset_pfm && o->inset == 0) return cli_fail(prog, "--inset-pfm '%s' needs the inset (got --inset off)", o->inset_pfm);
     return -1;
 }
 
@@ -207,6 +223,9 @@ static int scene_build(const options *o, eng_scene *s)
     if (o->exposure > 0) s->render.exposure = o->exposure;
     if (o->tonemap >= 0) s->render.tonemap = (eng_tonemap)o->tonemap;
     if (o->log_range > 0) s->render.log_range = o->log_range;
+    if (o->inset >= 0) s->render.inset = o->inset;
+    if (o->inset_pfm && !s->render.inset)
+        return cli_fail(prog, "--inset-pfm '%s': scene %s has no inset (add --inset on)", o->inset_pfm, s->name);
     if (eng_scene_check(s, &e)) return cli_fail(prog, "%s", e.msg);
     return 0;
 }
@@ -256,6 +275,25 @@ static int on_progress(void *user, double fraction, double eta_s, const char *st
     return cli_progress_update(&p->bar, (p->k + fraction) / p->frames, -1);
 }
 
+/* The raw files the flags ask for, all or none: 0, or 1 with e filled and
+ * the ones written removed. */
+static int write_raw(const options *o, const eng_frame *fr, eng_error *e)
+{
+    const char *done[3];
+    int n = 0, bad = 0;
+    if (o->pfm && !(bad = eng_frame_write_pfm(fr, o->pfm, e) != ENG_OK)) done[n++] = o->pfm;
+    if (!bad && o->exr && !(bad = eng_frame_write_exr(fr, o->exr, e) != ENG_OK)) done[n++] = o->exr;
+    if (!bad && o->inset_pfm) {
+        if (!fr->inset_shown) {
+            snprintf(e->msg, sizeof e->msg, "--inset-pfm '%s': this frame has no inset (nothing lit to frame, or "
+                     "a picture under 24 pixels a side)", o->inset_pfm);
+            bad = 1;
+        } else bad = eng_frame_write_pfm(fr->inset, o->inset_pfm, e) != ENG_OK;
+    }
+    for (int i = 0; bad && i < n; i++) remove(done[i]);
+    return bad;
+}
+
 /* Renders frame k and writes its files: 0, or the exit status. */
 static int render_one(const options *o, const eng_scene *s, const alf_spectrum_choice *wl, eng_frame *fr, int k,
                       render_progress *pr)
@@ -283,9 +321,8 @@ static int render_one(const options *o, const eng_scene *s, const alf_spectrum_c
         fprintf(stderr, "alf-render: %s\n", e.msg);
         return 1;
     }
-    if ((o->pfm && eng_frame_write_pfm(fr, o->pfm, &e)) || (o->exr && eng_frame_write_exr(fr, o->exr, &e))) {
+    if (write_raw(o, fr, &e)) {
         remove(png); /* all or none */
-        if (o->pfm && o->exr) remove(o->pfm);
         cli_progress_end(&pr->bar);
         fprintf(stderr, "alf-render: %s\n", e.msg);
         return 1;
@@ -309,7 +346,7 @@ static int memory_check(const options *o, const eng_scene *s)
 
 int main(int argc, char **argv)
 {
-    options o = {.frames = 1, .method = -1, .samples = -1, .tonemap = -1, .levels = -1,
+    options o = {.frames = 1, .inset = -1, .method = -1, .samples = -1, .tonemap = -1, .levels = -1,
                  .exposure = -1, .tol = -1, .log_range = -1};
     eng_scene_overrides_init(&o.ov);
     int rc = parse_args(argc, argv, &o);

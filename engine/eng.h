@@ -240,6 +240,18 @@ void eng_camera_matrices(const eng_camera *c, int w, int h, mat4 view, mat4 proj
  * still lie outside the image), else 0; px is unset behind a perspective eye. */
 int eng_camera_project(const eng_camera *c, int w, int h, const double p[3],
                        double px[2], double *depth);
+/* The framing rule: camera c moved to look at the n points pts (world) in a
+ * w x h image. Its view direction, up and lens are kept; the target goes to
+ * the points' mean and the eye back along the view to the nearest distance
+ * at which every point lies inside the frustum (one touches its side): a
+ * point at (x, y, z) from the mean along (right, up, forward) is in view at
+ * distance D when |x| <= (D + z) tan(fovy/2) aspect and |y| <= (D + z)
+ * tan(fovy/2). znear becomes half the nearest point's depth, zfar at least
+ * twice the farthest one's (and no nearer than c's). Orthographic: the view
+ * volume's size fits the points instead, the eye distance kept. ENG_ERR_PARAM
+ * for a bad camera, no points, or points with no extent across the view. */
+eng_result eng_camera_frame_box(const eng_camera *c, const double (*pts)[3], int n, int w, int h, eng_camera *out,
+                                eng_error *err);
 
 /* ------------------------------------------------------------ tile grid */
 

@@ -210,6 +210,10 @@ eng_result eng_accum_step(eng_accum *a, const eng_scene *s, long budget, int tem
     alf_effect_info info;
     alf_effect_get_info(a->r->surface.fx, &info);
     int planned = a->r->surface.planned;
+    /* what the picture's inset and alf-view's framing read, as a render sets them */
+    f->receivers = planned ? info.box : (alf_box){{0, 0, 0}, {0, 0, 0}};
+    f->has_spot = planned && a->r->surface.has_spot;
+    f->spot = a->r->surface.spot;
     /* History holds partial sums of the plan's gathers: it stays valid while
      * alf kept every gather (the effect's keep_inside), and only then. */
     int reset = !a->have || (planned && !info.kept) || planned != a->planned;

@@ -204,3 +204,50 @@ int eng_camera_project(const eng_camera *c, int w, int h, const double p[3],
     px[1] = (0.5 - ny * 0.5) * h;
     return Z >= c->znear && Z <= c->zfar;
 }
+
+eng_result eng_camera_frame_box(const eng_camera *c, const double (*pts)[3], int n, int w, int h, eng_camera *out,
+                                eng_error *err)
+{
+    eng_result r = eng_camera_check(c, err);
+    if (r) return r;
+    if (!pts || n < 1 || w < 1 || h < 1 || !out)
+        return eng_fail(err, ENG_ERR_PARAM, "frame box: %d points for a %dx%d image (need points and a size)", n, w, h);
+    double ctr[3] = {0, 0, 0}, s[3], u[3], f[3];
+    for (int i = 0; i < n; i++) {
+        if (!eng_finite3(pts[i])) return eng_fail(err, ENG_ERR_PARAM, "frame box: point %d is not finite", i);
+        for (int k = 0; k < 3; k++) ctr[k] += pts[i][k] / n;
+    }
+    eng_camera_basis(c, s, u, f);
+    double aspect = c->aspect > 0 ? c->aspect : (double)w / h, ty = tan(0.5 * c->fovy), tx = ty * aspect;
+    /* Perspective: a point at (x, y, z) from the centre (right, up,
+     * forward) is in view at eye distance D when |x| <= (D + z) tx and
+     * |y| <= (D + z) ty; the nearest D that holds for every point touches
+     * the frustum with one of them. Ortho: the extents, the eye kept. */
+    double d = -INFINITY, ex = 0, ey = 0, zmin = INFINITY, zmax = -INFINITY;
+    for (int i = 0; i < n; i++) {
+        double p[3];
+        eng_sub3(pts[i], ctr, p);
+        double x = fabs(eng_dot3(p, s)), y = fabs(eng_dot3(p, u)), z = eng_dot3(p, f);
+        d = fmax(d, fmax(x / tx, y / ty) - z);
+        ex = fmax(ex, x), ey = fmax(ey, y);
+        zmin = fmin(zmin, z), zmax = fmax(zmax, z);
+    }
+    *out = *c;
+    memcpy(out->target, ctr, sizeof ctr);
+    if (c->proj == ENG_PROJ_ORTHO) {
+        if (!(ex > 0 || ey > 0)) return eng_fail(err, ENG_ERR_PARAM, "frame box: the points have no extent across the view");
+        double sy = fmax(2 * ey, 2 * ex / aspect), back[3];
+        eng_sub3(c->eye, c->target, back);
+        out->sy = sy, out->sx = sy * aspect;
+        /* the camera's own distance, or far enough that every point is in front */
+        d = fmax(sqrt(eng_dot3(back, back)), sy - 2 * zmin);
+    } else if (!(d > -zmin) || !isfinite(d)) {
+        return eng_fail(err, ENG_ERR_PARAM, "frame box: the points have no extent across the view");
+    }
+    for (int k = 0; k < 3; k++) out->eye[k] = ctr[k] - d * f[k];
+    /* near and far around the points' depths, far no nearer than the
+     * camera's own (what lies behind them stays in the picture) */
+    out->znear = 0.5 * (d + zmin);
+    out->zfar = fmax(c->zfar, 2 * (d + zmax));
+    return eng_camera_check(out, err);
+}

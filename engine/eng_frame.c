@@ -33,6 +33,7 @@ void eng_frame_destroy(eng_frame *f)
 {
     if (!f) return;
     eng_renderer_destroy(f->renderer);
+    eng_frame_destroy(f->inset);
     free(f->irr);
     free(f->rgb);
     eng_image_destroy(f->png);
@@ -174,6 +175,7 @@ static void frame_clear(eng_frame *f)
     f->fringe_pixels = 0;
     f->gathers_reused = f->gathers_planned = 0;
     memset(&f->receivers, 0, sizeof f->receivers);
+    f->has_spot = f->inset_shown = 0;
 }
 
 eng_result eng_frame_render(const eng_scene *s, eng_frame *f, eng_error *err)
@@ -206,6 +208,8 @@ eng_result eng_frame_render(const eng_scene *s, eng_frame *f, eng_error *err)
     size_t sl = strlen(f->summary);
     snprintf(f->summary + sl, sizeof f->summary - sl, "; gathers: %d kept, %d planned", f->gathers_reused,
              f->gathers_planned);
+    if ((r = eng_frame_inset(s, f, err))) return r;
+    f->ms_total = 1e3 * (omp_get_wtime() - t0);
     return ENG_OK;
 }
 

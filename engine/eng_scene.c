@@ -132,8 +132,10 @@ static eng_result box(eng_scene *s, const eng_scene_overrides *o, eng_error *err
     for (int k = 0; k < 3; k++) s->source.pos[k] = s->occluder.origin[k] - 50.0 * dir[k];
     s->source_scale = 4.0;
     s->shadows = 1;
-    /* the room's diffuse light near white; the spot saturates */
+    /* the room's diffuse light near white; the spot saturates, and its
+     * fringes (0.07 pixel at 512^2) show in an inset of their own */
     s->render.exposure = 8.0;
+    s->render.inset = 1;
     return spectrum(s, o, 550, err);
 }
 
@@ -268,6 +270,7 @@ eng_result eng_scene_check(const eng_scene *s, eng_error *err)
         return eng_fail(err, ENG_ERR_PARAM, "%s: exposure = %g must be >= 0 (0: auto)", n, rs->exposure);
     if (!isfinite(rs->log_range) || rs->log_range < 0 || rs->log_range > 20)
         return eng_fail(err, ENG_ERR_PARAM, "%s: log range = %g decades must be in [0, 20]", n, rs->log_range);
+    if (rs->inset != 0 && rs->inset != 1) return eng_fail(err, ENG_ERR_PARAM, "%s: inset = %d must be 0 or 1", n, rs->inset);
     if (rs->tile != 0 && (rs->tile < 8 || rs->tile > 256))
         return eng_fail(err, ENG_ERR_PARAM, "%s: tile = %d must be 0 or in 8..256", n, rs->tile);
     if ((r = eng_camera_check(&s->camera, err))) return r;

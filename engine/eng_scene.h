@@ -82,6 +82,7 @@ typedef struct eng_render_settings {
     double log_range;       /* ENG_TONE_LOG: decades shown below the frame's peak; 0: 4 */
     int tile;               /* 0: 64 */
     int levels;             /* progressive levels of the gather (alf_gather_desc.levels); 0: 1 */
+    int inset;              /* 1: the picture gets an inset of the lit spot (eng_frame_inset); the box sets it */
 } eng_render_settings;
 
 typedef struct eng_scene {
@@ -189,6 +190,15 @@ typedef struct eng_frame {
     int filter_points[2];   /* most points a filtered pixel used per axis */
     double fringe_pixels;   /* finest fringe period over the pixel footprint among filtered pixels */
     alf_box receivers;      /* the box the gathers were planned for (occluder frame) */
+    int has_spot;           /* the ALF surfaces lit a spot this render (see spot) */
+    alf_box spot;           /* the lit spot, occluder frame: per axis the beam's geometric footprint
+                               widened to where its edge waves fade (ENG_SPOT_REACH), within the lit
+                               pixels' range, over their Z range */
+    struct eng_frame *inset;/* render.inset: the inset's own frame, its raw irradiance and picture
+                               (NULL until one is rendered; see eng_frame_inset) */
+    int inset_shown;        /* this render's picture holds the inset, at inset_rect (border outside) */
+    eng_rect inset_rect;
+    eng_camera inset_camera;/* the camera the inset was rendered with */
     int gathers_reused;     /* of this render's gathers, how many the frame kept from its last */
     int gathers_planned;    /* and how many it planned afresh */
     struct eng_renderer *renderer;  /* what the frame keeps between renders (see eng_frame_render) */
@@ -222,6 +232,28 @@ eng_result eng_frame_render(const eng_scene *s, eng_frame *f, eng_error *err);
  * pixel. */
 void eng_frame_set_progress(eng_frame *f, int (*fn)(void *user, double fraction, double eta_s, const char *stage),
                             void *user);
+/* The inset (render.inset), called by eng_frame_render after the main
+ * view: a second camera looks at f's lit spot (f->spot, as eng_frame_render
+ * or eng_accum_step left it) head-on, and the scene is rendered through it
+ * as a frame of its own (f->inset: the same G-buffer, gather and shading
+ * path as any frame, so as deterministic) at a third of f's width and
+ * height, with auto exposure (its peak to white), then drawn with a 2-pixel
+ * white border into f->png's corner diagonally across from the spot. The
+ * same scene renders the same inset: a second call keeps its frame. Only
+ * the picture changes: f->irr and f->rgb stay the main view's. No inset
+ * when render.inset is 0, nothing is lit, or it would be under 8 pixels a
+ * side (f->inset_shown 0). Accumulation does not draw it: a viewer calls
+ * this after eng_accum_step. */
+eng_result eng_frame_inset(const eng_scene *s, eng_frame *f, eng_error *err);
+/* The camera that frames a lit spot (eng_frame.spot, occluder frame of s's
+ * occluder) for a w x h image, by eng.h's framing rule over the spot box's
+ * corners: with view's direction, up and lens (alf-view's orbit camera),
+ * or, view NULL, head-on along the occluder's normal with the scene
+ * camera's lens and its forward as up (the inset). */
+eng_result eng_scene_spot_camera(const eng_scene *s, const alf_box *spot, const eng_camera *view, int w, int h,
+                                 eng_camera *out, eng_error *err);
+/* The spot box's centre in world space. */
+void eng_scene_spot_centre(const eng_scene *s, const alf_box *spot, double c[3]);
 /* Bytes a render of s allocates for its frame, G-buffer, rasteriser bins,
  * masks and shadow map (the gathers' samples and tables come on top; alf's
  * caps bound them): what a program checks against a memory cap before it

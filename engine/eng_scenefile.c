@@ -486,7 +486,7 @@ static void render_defaults(eng_render_settings *r)
 static eng_result parse_render(const sf *f, const json_t *v, const char *path, eng_render_settings *r)
 {
     static const char *const keys[] = {"width",    "height",  "method",    "samples", "tol",
-                                       "exposure", "tonemap", "log_range", "tile",    NULL};
+                                       "exposure", "tonemap", "log_range", "tile",    "inset", NULL};
     int m = ALF_METHOD_TABLE, t = ENG_TONE_EXPOSURE, is_auto;
     TRY(eng_sf_need_object(f, v, path));
     TRY(eng_sf_check_keys(f, v, path, keys, "render"));
@@ -506,6 +506,7 @@ static eng_result parse_render(const sf *f, const json_t *v, const char *path, e
     TRY(eng_sf_num_key(f, v, path, "log_range", NUM_POS, 1.0, &r->log_range, NULL));
     if (!(r->log_range <= SF_MAX_LOG_DECADES))
         return eng_sf_fail_key(f, path, "log_range", "%g decades must be <= %d", r->log_range, SF_MAX_LOG_DECADES);
+    TRY(eng_sf_bool_key(f, v, path, "inset", &r->inset));
     return eng_sf_int_key(f, v, path, "tile", 0, ENG_TILE_MIN, ENG_TILE_MAX, &r->tile);
 }
 

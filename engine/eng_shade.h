@@ -65,10 +65,14 @@ typedef struct eng_surface {
     struct eng_lines *cols, *rows;  /* planar screens: per-line gathers (buffers kept) */
     int lines;                  /* cols and rows hold this frame's lines */
     double lambda_min;
+    int has_spot;               /* spot holds this plan's lit spot (eng_frame.spot) */
+    alf_box spot;
 } eng_surface;
 
 struct eng_renderer {
     int nm;
+    int inset_have;                  /* inset_key is the scene the frame's inset was last rendered from */
+    eng_scene inset_key;
     eng_mesh *meshes[ENG_SCENE_MAX_MESHES];
     eng_mesh_spec specs[ENG_SCENE_MAX_MESHES];  /* what each mesh was made from */
     double times[ENG_SCENE_MAX_MESHES];

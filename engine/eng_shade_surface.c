@@ -142,6 +142,40 @@ void eng_scene_effect_desc(const eng_scene *s, alf_method method, int levels, in
     d->keep_inside = keep_inside;
 }
 
+/* The lit spot (eng_frame.spot): the lit pixels' range in the occluder
+ * frame, cut per culled axis to the beam's geometric footprint at their mean
+ * Z widened by ENG_SPOT_REACH of the beam's widening: 0.3 of the near
+ * zone's 7 sqrt(lambda Z) leaves edge waves below 0.6 % of the open
+ * irradiance outside (1/(2 pi^2 w^2) at w = 2.1 sqrt 2), 0.3 of the far
+ * zone's 10 lobes keeps 3 of them. What a camera frames to show the pattern,
+ * not the plan's padded box. */
+#define ENG_SPOT_REACH 0.3
+
+static void surface_spot(eng_surface *sf, const eng_gbuffer *gb)
+{
+    alf_box b = {{INFINITY, INFINITY, INFINITY}, {-INFINITY, -INFINITY, -INFINITY}};
+    sf->has_spot = 0;
+    for (size_t k = 0; k < sf->npix; k++) {
+        if (!sf->lit[k]) continue;
+        double loc[3];
+        alf_effect_to_local(sf->fx, gb->pos + 3 * k, loc);
+        for (int c = 0; c < 3; c++) b.lo[c] = fmin(b.lo[c], loc[c]), b.hi[c] = fmax(b.hi[c], loc[c]);
+    }
+    if (!(b.lo[2] <= b.hi[2])) return;
+    alf_beam bm;
+    alf_effect_get_beam(sf->fx, &bm);
+    double Z = 0.5 * (b.lo[2] + b.hi[2]), grow = bm.zs > 0 ? 1.0 + Z / bm.zs : 1.0;
+    for (int c = 0; c < 2; c++) {
+        if (!bm.cull[c]) continue;
+        double wide = ENG_SPOT_REACH * alf_beam_widening(&bm, c, Z);
+        b.lo[c] = fmax(b.lo[c], bm.xlo[c] * grow + bm.th0[c] * Z - wide);
+        b.hi[c] = fmin(b.hi[c], bm.xhi[c] * grow + bm.th0[c] * Z + wide);
+        if (!(b.lo[c] < b.hi[c])) return;
+    }
+    sf->spot = b;
+    sf->has_spot = 1;
+}
+
 static eng_result effect_update(eng_surface *sf, const eng_scene *s, alf_method method, int levels, int keep_inside,
                                 const alf_progress *progress, eng_error *err)
 {
@@ -183,6 +217,8 @@ eng_result eng_surface_prepare(eng_renderer *r, const eng_scene *s, alf_method m
     alf_effect_info info;
     alf_effect_get_info(sf->fx, &info);
     sf->planned = !info.dark;
+    sf->has_spot = 0;
+    if (sf->planned) surface_spot(sf, gb);
     sf->lambda_min = INFINITY;
     for (int l = 0; l < s->spectrum.n; l++) sf->lambda_min = fmin(sf->lambda_min, s->spectrum.lambda[l]);
     if (sf->planned && s->planar_screen && method != ALF_METHOD_BRUTE && levels <= 1) {
@@ -205,6 +241,8 @@ static eng_result surface_prepare(eng_renderer *r, const eng_scene *s, eng_frame
     alf_effect_get_info(r->surface.fx, &info);
     f->plan = info.plan;
     f->receivers = info.box;
+    f->has_spot = r->surface.has_spot;
+    f->spot = r->surface.spot;
     f->gathers_reused = info.gathers_kept;
     f->gathers_planned = info.gathers_planned;
     return ENG_OK;

@@ -463,6 +463,7 @@ static void write_scene(FILE *fp, const eng_scene *s)
     em_str(&e, "tonemap", tone_type[r->tonemap]);
     if (r->log_range) em_num(&e, "log_range", r->log_range, U_ONE);
     if (r->tile) em_int(&e, "tile", r->tile);
+    if (r->inset) em_bool(&e, "inset", r->inset);
     em_close(&e, '}');
     em_close(&e, '}');
     fputc('\n', fp);
