@@ -207,7 +207,8 @@ typedef struct scene_state {
     double stops;               /* exposure relative to ex_base, in stops */
     double ex_base;             /* the scene's exposure, or 1/peak when it was auto */
     double log_range;           /* 0: the scene's */
-    int spot_exposure;          /* framed the lit spot: auto exposure, its peak to white */
+    int spot_exposure;          /* framed the lit spot: auto exposure, its peak to white, no inset */
+    double znear;               /* framed the lit spot: the framing rule's near plane (0: the scene's) */
     double time;                /* animation time, s */
     double tbase;               /* headless: time = tbase + tsteps / 30, as alf-render --frames has it */
     long tsteps;
@@ -322,7 +323,7 @@ static eng_result view_build(view *v, int cur, eng_scene *out, eng_error *e)
     s.render.method = v->method;
     if (ss->tone >= 0) s.render.tonemap = (eng_tonemap)ss->tone;
     if (ss->log_range > 0) s.render.log_range = ss->log_range;
-    if (ss->spot_exposure) s.render.exposure = 0;
+    if (ss->spot_exposure) s.render.exposure = 0, s.render.inset = 0;
     if (ss->stops != 0 && ss->ex_base > 0) s.render.exposure = ss->ex_base * exp2(ss->stops);
     if (ss->orbited) {
         double cp = cos(ss->pitch);
@@ -330,6 +331,7 @@ static eng_result view_build(view *v, int cur, eng_scene *out, eng_error *e)
         s.camera.eye[1] = ss->target[1] + ss->dist * sin(ss->pitch);
         s.camera.eye[2] = ss->target[2] + ss->dist * cp * cos(ss->yaw);
         memcpy(s.camera.target, ss->target, sizeof ss->target);
+        if (ss->znear > 0) s.camera.znear = ss->znear;
     }
     if (s.has_occluder && s.source.kind == ALF_SOURCE_PLANE && (ss->slope[0] || ss->slope[1])) {
         /* tilt: the direction's slopes along u and v grow, its part along n stays */
@@ -566,28 +568,43 @@ static void key_name(SDL_Keycode k, char *buf, size_t n)
     else snprintf(buf, n, "%s", SDL_GetKeyName(k));
 }
 
-/* Points the orbit camera at the pixels the occluder lights and comes
- * close enough that their planned box (padded for motion) fills the view: the box room's
- * spot and its edge fringes, a wavy mesh's pattern. */
+/* Looks at the lit spot head-on from close by, as the box's inset does:
+ * the orbit swings to look along the occluder's normal (its pitch held
+ * within the orbit's +-1.5 rad, the yaw kept when the normal is vertical),
+ * then the engine's framing rule (eng_scene_spot_camera, the inset's)
+ * brings the spot's box to fill the view; auto exposure, and no inset: the
+ * view is the inset's now. */
 static void view_frame_spot(view *v)
 {
     scene_state *ss = &v->ss[v->cur], before = *ss;
-    if (!ss->orbit || !v->f || v->f->lit == 0) {
+    if (!ss->orbit || !v->f || !v->f->has_spot) {
         snprintf(v->msg, sizeof v->msg, "%s: no lit spot to frame", scene_label(v));
         return;
     }
-    const alf_box *b = &v->f->receivers;
-    const alf_occluder *o = &v->s.occluder;
-    double n[3], c[3];
+    double n[3];
     occluder_normal(&v->s, n);
-    for (int k = 0; k < 3; k++) c[k] = 0.5 * (b->lo[k] + b->hi[k]);
-    for (int k = 0; k < 3; k++) ss->target[k] = o->origin[k] + c[0] * o->u[k] + c[1] * o->v[k] + c[2] * n[k];
-    double ext = fmax(b->hi[0] - b->lo[0], b->hi[1] - b->lo[1]);
-    ss->dist = fmax(0.5 * ext / tan(0.5 * v->s.camera.fovy), 2 * v->s.camera.znear);
+    double horiz = sqrt(n[0] * n[0] + n[2] * n[2]);
+    if (horiz > 1e-6) ss->yaw = atan2(-n[0], -n[2]);
+    ss->pitch = fmin(1.5, fmax(-1.5, asin(fmin(1.0, fmax(-1.0, -n[1])))));
+    eng_camera cam = v->s.camera, out;
+    double cp = cos(ss->pitch), d[3] = {cp * sin(ss->yaw), sin(ss->pitch), cp * cos(ss->yaw)};
+    for (int k = 0; k < 3; k++) cam.eye[k] = cam.target[k] + d[k];
+    eng_error e;
+    if (eng_scene_spot_camera(&v->s, &v->f->spot, &cam, v->w, v->h, &out, &e)) {
+        *ss = before;
+        snprintf(v->msg, sizeof v->msg, "%s: cannot frame the lit spot: %s", scene_label(v), e.msg);
+        return;
+    }
+    memcpy(ss->target, out.target, sizeof ss->target);
+    double back[3] = {out.eye[0] - out.target[0], out.eye[1] - out.target[1], out.eye[2] - out.target[2]};
+    ss->dist = sqrt(dot3(back, back));
+    ss->znear = out.znear;
     ss->orbited = 1;
     ss->spot_exposure = 1, ss->stops = 0;
+    const alf_box *b = &v->f->spot;
     char what[128];
-    snprintf(what, sizeof what, "framed the lit spot: %.3g mm across, camera %.3g mm away", ext / MM, ss->dist / MM);
+    snprintf(what, sizeof what, "framed the lit spot head-on: %.3g mm across, camera %.3g mm away",
+             fmax(b->hi[0] - b->lo[0], b->hi[1] - b->lo[1]) / MM, ss->dist / MM);
     view_commit(v, &before, what);
 }
 
@@ -705,7 +722,8 @@ static double exact_estimate_ms(const eng_frame *f)
         per += pts * (lookup ? EST_NS_LOOKUP : EST_NS_SAMPLE * (ax[k]->samples + ax[k]->points));
     }
     int nl = f->nl;
-    return 1e-6 * ((double)f->lit * nl * per + (double)f->w * f->h * EST_NS_PIXEL);
+    double inset = f->inset_shown ? exact_estimate_ms(f->inset) : 0; /* rendered with the frame */
+    return inset + 1e-6 * ((double)f->lit * nl * per + (double)f->w * f->h * EST_NS_PIXEL);
 }
 
 /* The exact model's frame into v->f: 1 when it fits the budget (shown, and
@@ -769,6 +787,8 @@ static eng_result view_step(view *v, eng_error *e)
     long before = v->st.samples_done;
     long budget = v->fixed_budget >= 0 ? v->fixed_budget : v->budget;
     if ((r = eng_accum_step(v->acc, &v->s, budget, v->temporal, v->f, e))) return r;
+    /* the box's inset, an exact frame of its own kept while its scene stays */
+    if ((r = eng_frame_inset(&v->s, v->f, e))) return r;
     v->step_ms = now_ms() - t0;
     v->progressive = 1;
     v->budget = budget;
