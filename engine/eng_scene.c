@@ -270,13 +270,10 @@ eng_result eng_scene_check(const eng_scene *s, eng_error *err)
         return eng_fail(err, ENG_ERR_PARAM, "%s: exposure = %g must be >= 0 (0: auto)", n, rs->exposure);
     if (!isfinite(rs->log_range) || rs->log_range < 0 || rs->log_range > 20)
         return eng_fail(err, ENG_ERR_PARAM, "%s: log range = %g decades must be in [0, 20]", n, rs->log_range);
-<<<<<<< HEAD
     if (!(rs->max_bytes >= 0))
         return eng_fail(err, ENG_ERR_PARAM, "%s: max_bytes = %g must be >= 0 (0: half the machine's memory)", n,
                         rs->max_bytes);
-=======
     if (rs->inset != 0 && rs->inset != 1) return eng_fail(err, ENG_ERR_PARAM, "%s: inset = %d must be 0 or 1", n, rs->inset);
->>>>>>> h14i
     if (rs->tile != 0 && (rs->tile < 8 || rs->tile > 256))
         return eng_fail(err, ENG_ERR_PARAM, "%s: tile = %d must be 0 or in 8..256", n, rs->tile);
     if ((r = eng_camera_check(&s->camera, err))) return r;

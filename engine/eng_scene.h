@@ -82,16 +82,13 @@ typedef struct eng_render_settings {
     double log_range;       /* ENG_TONE_LOG: decades shown below the frame's peak; 0: 4 */
     int tile;               /* 0: 64 */
     int levels;             /* progressive levels of the gather (alf_gather_desc.levels); 0: 1 */
-<<<<<<< HEAD
     double max_bytes;       /* memory cap of the optics' gathers, bytes (alf_effect_desc.max_bytes, every
                                wavelength's together; the lens's and the fabric's gather sets likewise;
                                each of the colour test's gathers): a plan over it fails with
                                ENG_ERR_ALLOC and its message. 0: half the machine's memory. Not in scene
                                files: the program's (alf-render and alf-view give --max-memory less
                                eng_scene_bytes) */
-=======
     int inset;              /* 1: the picture gets an inset of the lit spot (eng_frame_inset); the box sets it */
->>>>>>> h14i
 } eng_render_settings;
 
 typedef struct eng_scene {
