@@ -181,7 +181,7 @@ static eng_result lens(eng_scene *s, const eng_scene_overrides *o, eng_error *er
     s->occluder.x = s->occluder.y = (alf_tx_desc){.kind = ALF_TX_LENS, .width = f / n, .focal = f};
     s->source = (alf_source){.kind = ALF_SOURCE_PLANE, .dir = {0, 0, 1}};
     eng_scene_overrides w = *o;
-    if (!w.have_light) w.white = 1;
+    w.white |= !w.have_light && !isfinite(w.wavelength_nm); /* white unless a wavelength is asked */
     return spectrum(s, &w, 550, err);
 }
 
@@ -222,7 +222,7 @@ static eng_result fabric(eng_scene *s, const eng_scene_overrides *o, eng_error *
     s->render.log_range = 4;
     s->render.method = ALF_METHOD_SEPARABLE;
     eng_scene_overrides w = *o;
-    w.white = 1;
+    w.white |= !isfinite(w.wavelength_nm); /* white unless a wavelength is asked */
     return spectrum(s, &w, 550, err);
 }
 

@@ -863,6 +863,28 @@ static void test_fuzz(void)
     free(text);
 }
 
+/* --wavelength NM makes every built-in scene monochrome at NM, the lens and
+ * the fabric (white by default) included: they used to ignore it. */
+static void test_wavelength_override(void)
+{
+    for (int i = 0; eng_scene_names[i]; i++) {
+        eng_scene_overrides ov;
+        eng_scene_overrides_init(&ov);
+        ov.wavelength_nm = 450 + 10 * i;
+        eng_scene s;
+        eng_error err;
+        char what[96];
+        snprintf(what, sizeof what, "--wavelength %g: %s is monochrome at it", ov.wavelength_nm, eng_scene_names[i]);
+        if (eng_scene_builtin(eng_scene_names[i], &ov, &s, &err)) die("builtin", err.msg);
+        check_true(what, s.spectrum.n == 1 && fabs(s.spectrum.lambda[0] - ov.wavelength_nm * 1e-9) < 1e-15, "");
+        eng_scene_overrides_init(&ov);
+        if (eng_scene_builtin(eng_scene_names[i], &ov, &s, &err)) die("builtin", err.msg);
+        int white = !strcmp(eng_scene_names[i], "lens") || !strcmp(eng_scene_names[i], "fabric");
+        snprintf(what, sizeof what, "no override: %s is %s", eng_scene_names[i], white ? "white" : "monochrome");
+        check_true(what, white ? s.spectrum.n > 1 : s.spectrum.n == 1, "");
+    }
+}
+
 int main(int argc, char **argv)
 {
     if (argc > 1) root = argv[1];
@@ -874,5 +896,6 @@ int main(int argc, char **argv)
     test_syntax();
     test_shipped();
     test_fuzz();
+    test_wavelength_override();
     return check_summary("test_scenefile");
 }
