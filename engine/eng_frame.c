@@ -75,28 +75,48 @@ static int tile_done(eng_frame *f, int *done, int *stop, int count)
     return s;
 }
 
+/* Work units of the shading pass: tiles, each cut into bands of rows where
+ * the grid has fewer than PROGRESS_UNITS tiles, so that a small but slow
+ * frame (one 64x64 tile at 32x32 of direct gathers: a minute) still reports
+ * its progress and stops within a second. Pixels are shaded independently,
+ * so the cut changes no value. */
+#define PROGRESS_UNITS 64
+
+static eng_rect unit_rect(const eng_tile_grid *g, int bands, int u)
+{
+    eng_rect t = eng_tile_grid_rect(g, u / bands);
+    int b = u % bands, h = t.y1 - t.y0;
+    t.y1 = t.y0 + (int)((long)h * (b + 1) / bands);
+    t.y0 = t.y0 + (int)((long)h * b / bands);
+    return t;
+}
+
 eng_result eng_shade_tiles(const eng_shader *sh, eng_renderer *r, const eng_scene *s, eng_frame *f)
 {
     eng_tile_grid grid = r->gb->grid;
-    /* per tile, summed in tile order after the parallel pass (out of
-     * memory: shaded all the same, counted as nothing) */
-    eng_shade_stats *st = eng_grow((void **)&r->stats, &r->nstats, (size_t)grid.count, sizeof *r->stats) ? r->stats : NULL;
+    int bands = grid.count >= PROGRESS_UNITS ? 1 : (PROGRESS_UNITS + grid.count - 1) / grid.count;
+    if (bands > grid.size) bands = grid.size;
+    int units = grid.count * bands;
+    /* per unit, summed after the parallel pass (out of memory: shaded all
+     * the same, counted as nothing) */
+    eng_shade_stats *st = eng_grow((void **)&r->stats, &r->nstats, (size_t)units, sizeof *r->stats) ? r->stats : NULL;
     eng_shade_stats spare;
     int done = 0, stop = 0;
 #pragma omp parallel for schedule(dynamic, 1) private(spare)
-    for (int t = 0; t < grid.count; t++) {
+    for (int u = 0; u < units; u++) {
         int halt;
 #pragma omp atomic read
         halt = stop;
         if (halt) continue;
-        eng_shade_stats *ts = st ? &st[t] : &spare;
+        eng_shade_stats *ts = st ? &st[u] : &spare;
         *ts = (eng_shade_stats){0, 0, {0, 0}, INFINITY};
-        sh->tile(r, s, f, eng_tile_grid_rect(&grid, t), ts);
-        tile_done(f, &done, &stop, grid.count);
+        eng_rect rect = unit_rect(&grid, bands, u);
+        if (rect.y1 > rect.y0) sh->tile(r, s, f, rect, ts);
+        tile_done(f, &done, &stop, units);
     }
     if (stop) return ENG_ERR_CANCELLED;
     eng_shade_stats sum = {0, 0, {0, 0}, INFINITY};
-    for (int t = 0; st && t < grid.count; t++) {
+    for (int t = 0; st && t < units; t++) {
         sum.lit += st[t].lit, sum.filtered += st[t].filtered;
         for (int c = 0; c < 2; c++) sum.points[c] = st[t].points[c] > sum.points[c] ? st[t].points[c] : sum.points[c];
         sum.fringe = fmin(sum.fringe, st[t].fringe);
