@@ -266,6 +266,17 @@ void alf_effect_get_beam(const alf_effect *e, alf_beam *dest);
 int alf_effect_footprint_needed(const alf_effect *e, double lambda, const double loc[3], const double half[2]);
 double alf_effect_footprint(const alf_effect *e, int l, const double loc[3], const double half[2], double point,
                             int n[2], double *fringe_px);
+/* One axis of that filter: the mean of I's axis factor (alf_gather_axis)
+ * along axis c (0: X, 1: Y) over [loc[c] - half, loc[c] + half] at loc[2],
+ * by the same rule and cap, or the factor at loc[c] itself where one point
+ * suffices (*n <= 1); *n gets the points, fringe_px the finest fringe
+ * period in footprints along that axis (INFINITY for half 0). So that a
+ * caller can keep it for a line of pixels sharing X (or Y), Z and half:
+ * alf_effect_footprint is Ix's mean times Iy's, each this function's, where
+ * either axis takes more than one point, and `point` otherwise. No gather
+ * at l, or c not 0 or 1: 0, with *n 0. Read-only, thread-safe. */
+double alf_effect_footprint_axis(const alf_effect *e, int l, int c, const double loc[3], double half, int *n,
+                                 double *fringe_px);
 /* How far the pattern moved between two occluder-frame points p and q, in
  * units of the local fringe spacing lambda Z / span per axis (the worst
  * axis): an accumulator reuses history where this is small. */

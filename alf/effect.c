@@ -578,6 +578,36 @@ int alf_effect_footprint_needed(const alf_effect *e, double lambda, const double
     return 0;
 }
 
+/* The midpoint rule's points along axis c for half width `half` at Z (4
+ * per finest fringe, capped), and the finest fringe period in footprints
+ * folded into *fringe_px. */
+static int footprint_points(const alf_effect *e, const alf_gather *g, int l, int c, double Z, double half,
+                            double *fringe_px)
+{
+    const alf_plan *pl = alf_gather_get_plan(g);
+    /* with a table a point costs O(1); without, a whole gather: then a few
+     * points only, which still take the edge off the aliasing */
+    int cap = (c ? pl->y.table_n : pl->x.table_n) > 0 ? EFFECT_FILTER_CAP_TABLE : EFFECT_FILTER_CAP_DIRECT;
+    double f = fringe_freq(e, c, e->spec.lambda[l], Z);
+    double want = ceil(2 * half * f * EFFECT_FILTER_PER_FRINGE);
+    if (half > 0) *fringe_px = fmin(*fringe_px, 1.0 / (2 * half * f));
+    return want > cap ? cap : (int)want;
+}
+
+double alf_effect_footprint_axis(const alf_effect *e, int l, int c, const double loc[3], double half, int *n,
+                                 double *fringe_px)
+{
+    const alf_gather *g = alf_effect_get_gather(e, l);
+    *fringe_px = INFINITY;
+    *n = 0;
+    if (!g || (c != 0 && c != 1)) return 0;
+    *n = footprint_points(e, g, l, c, loc[2], half, fringe_px);
+    if (*n <= 1) return alf_gather_axis(g, c, loc[c], loc[2]);
+    double acc = 0;
+    for (int q = 0; q < *n; q++) acc += alf_gather_axis(g, c, loc[c] - half + (q + 0.5) * 2 * half / *n, loc[2]);
+    return acc / *n;
+}
+
 double alf_effect_footprint(const alf_effect *e, int l, const double loc[3], const double half[2], double point,
                             int n[2], double *fringe_px)
 {
@@ -585,28 +615,12 @@ double alf_effect_footprint(const alf_effect *e, int l, const double loc[3], con
     *fringe_px = INFINITY;
     n[0] = n[1] = 0;
     if (!g) return point;
-    const alf_plan *pl = alf_gather_get_plan(g);
-    double lambda = e->spec.lambda[l];
-    for (int c = 0; c < 2; c++) {
-        /* with a table a point costs O(1); without, a whole gather: then a
-         * few points only, which still take the edge off the aliasing */
-        int cap = (c ? pl->y.table_n : pl->x.table_n) > 0 ? EFFECT_FILTER_CAP_TABLE : EFFECT_FILTER_CAP_DIRECT;
-        double f = fringe_freq(e, c, lambda, loc[2]);
-        double want = ceil(2 * half[c] * f * EFFECT_FILTER_PER_FRINGE);
-        n[c] = want > cap ? cap : (int)want;
-        if (half[c] > 0) *fringe_px = fmin(*fringe_px, 1.0 / (2 * half[c] * f));
-    }
+    for (int c = 0; c < 2; c++) n[c] = footprint_points(e, g, l, c, loc[2], half[c], fringe_px);
+    /* the point sample where the pixel resolves the fringes: no axis gathers */
     if (n[0] <= 1 && n[1] <= 1) return point;
-    double m[2];
-    for (int c = 0; c < 2; c++) {
-        if (n[c] <= 1) {
-            m[c] = alf_gather_axis(g, c, loc[c], loc[2]);
-            continue;
-        }
-        double acc = 0;
-        for (int q = 0; q < n[c]; q++) acc += alf_gather_axis(g, c, loc[c] - half[c] + (q + 0.5) * 2 * half[c] / n[c], loc[2]);
-        m[c] = acc / n[c];
-    }
+    double m[2], fr;
+    int nc;
+    for (int c = 0; c < 2; c++) m[c] = alf_effect_footprint_axis(e, l, c, loc, half[c], &nc, &fr);
     return m[0] * m[1];
 }
 

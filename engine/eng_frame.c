@@ -90,18 +90,20 @@ eng_result eng_shade_tiles(const eng_shader *sh, eng_renderer *r, const eng_scen
         halt = stop;
         if (halt) continue;
         eng_shade_stats *ts = st ? &st[t] : &spare;
-        *ts = (eng_shade_stats){0, 0, {0, 0}, INFINITY};
+        *ts = (eng_shade_stats){0, 0, {0, 0}, INFINITY, 0, 0};
         sh->tile(r, s, f, eng_tile_grid_rect(&grid, t), ts);
         tile_done(f, &done, &stop, grid.count);
     }
     if (stop) return ENG_ERR_CANCELLED;
-    eng_shade_stats sum = {0, 0, {0, 0}, INFINITY};
+    eng_shade_stats sum = {0, 0, {0, 0}, INFINITY, 0, 0};
     for (int t = 0; st && t < grid.count; t++) {
         sum.lit += st[t].lit, sum.filtered += st[t].filtered;
+        sum.line_points += st[t].line_points, sum.line_filters += st[t].line_filters;
         for (int c = 0; c < 2; c++) sum.points[c] = st[t].points[c] > sum.points[c] ? st[t].points[c] : sum.points[c];
         sum.fringe = fmin(sum.fringe, st[t].fringe);
     }
     f->lit = sum.lit, f->filtered = sum.filtered;
+    f->line_points = sum.line_points, f->line_filters = sum.line_filters;
     f->filter_points[0] = sum.points[0], f->filter_points[1] = sum.points[1];
     f->fringe_pixels = sum.filtered ? sum.fringe : 0;
     return ENG_OK;
@@ -170,7 +172,7 @@ static void frame_clear(eng_frame *f)
 {
     memset(f->irr, 0, sizeof *f->irr * (size_t)f->w * f->h * f->nl);
     memset(&f->plan, 0, sizeof f->plan);
-    f->lit = f->filtered = 0;
+    f->lit = f->filtered = f->line_points = f->line_filters = 0;
     f->filter_points[0] = f->filter_points[1] = 0;
     f->fringe_pixels = 0;
     f->gathers_reused = f->gathers_planned = 0;

@@ -89,6 +89,9 @@ typedef struct eng_render_settings {
                                files: the program's (alf-render and alf-view give --max-memory less
                                eng_scene_bytes) */
     int inset;              /* 1: the picture gets an inset of the lit spot (eng_frame_inset); the box sets it */
+    int per_pixel;          /* 1: every lit pixel gathers for itself, even where a head-on view shares one
+                               gather per column and row (the two agree to 1e-12 of the coordinates): what
+                               tests compare the lines with. Not in scene files; 0 */
 } eng_render_settings;
 
 typedef struct eng_scene {
@@ -195,6 +198,9 @@ typedef struct eng_frame {
     long filtered;          /* of them, how many the picture filters over their footprint */
     int filter_points[2];   /* most points a filtered pixel used per axis */
     double fringe_pixels;   /* finest fringe period over the pixel footprint among filtered pixels */
+    long line_points;       /* of the lit pixels, how many took their point value from line gathers (a
+                               head-on view: one gather per column and row, see render.per_pixel) */
+    long line_filters;      /* and how many of the filtered ones their footprint filter */
     alf_box receivers;      /* the box the gathers were planned for (occluder frame) */
     int has_spot;           /* the ALF surfaces lit a spot this render (see spot) */
     alf_box spot;           /* the lit spot, occluder frame: per axis the beam's geometric footprint

@@ -39,6 +39,7 @@ typedef struct eng_shade_stats {
     long lit, filtered;
     int points[2];
     double fringe;
+    long line_points, line_filters; /* lit pixels whose point, and whose footprint filter, the lines gave */
 } eng_shade_stats;
 
 typedef struct eng_shader {
@@ -62,7 +63,7 @@ typedef struct eng_surface {
     unsigned char *recv, *lit;  /* per pixel: a surface the shadow map lets light reach; lit by the plan */
     size_t npix;
     const unsigned char *prefilled; /* accumulation: pixels whose f->irr it filled (2: converged), else NULL */
-    struct eng_lines *cols, *rows;  /* planar screens: per-line gathers (buffers kept) */
+    struct eng_lines *cols, *rows;  /* head-on views: per-line gathers (buffers kept) */
     int lines;                  /* cols and rows hold this frame's lines */
     double lambda_min;
     int has_spot;               /* spot holds this plan's lit spot (eng_frame.spot) */

@@ -7,17 +7,30 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* A planar screen seen head-on: Ix depends on the column and Iy on the row,
- * so each is gathered once per line, at the (X, Z) or (Y, Z) of the line's
- * first lit pixel. A pixel uses them where its own coordinates agree to
- * 1e-12 of its distance: the G-buffer's interpolation jitters the last bits
- * of positions along a line, and the pattern does not vary on that scale.
- * Not used with progressive levels, whose one-shot frame must equal the
- * viewer's per-pixel accumulation bit for bit. */
+/* A surface seen head-on (a planar screen, or any camera looking along the
+ * occluder's normal with up along +-v, as the box's inset does): Ix depends
+ * on the column and Iy on the row, so each is gathered once per line, at
+ * the (X, Z) or (Y, Z) of the line's first lit pixel, with its footprint
+ * filter's axis mean for that pixel's half width. A pixel uses the point
+ * values where its own coordinates agree to LINE_MATCH of its distance, and
+ * the means where its half widths agree as well: the G-buffer's
+ * interpolation jitters the last bits of positions along a line, and the
+ * pattern does not vary on that scale. Not used with progressive levels,
+ * whose one-shot frame must equal the viewer's per-pixel accumulation bit
+ * for bit. */
 #define LINE_MATCH 1e-12
+/* The camera's forward and up against the occluder's n and +-v (unit
+ * vectors' difference): 1e-9 rad tilts Z by 1e-9 of the view's width, far
+ * beyond LINE_MATCH, so a looser test would only fill lines no pixel uses. */
+#define HEAD_ON_TOL 1e-9
+
+/* Per line: key coordinate, Z, half width along the key axis, then per
+ * wavelength LINE_PER doubles: the point value, the filter's axis mean, its
+ * points and its finest fringe in footprints (alf_effect_footprint_axis). */
+enum { LINE_KEY, LINE_Z, LINE_HALF, LINE_VALUES, LINE_POINT = 0, LINE_MEAN, LINE_N, LINE_FRINGE, LINE_PER };
 
 typedef struct eng_lines {
-    int n, stride;              /* lines; doubles per line: key coordinate, Z, then one value per wavelength */
+    int n, stride;              /* lines; doubles per line */
     double *v;
     unsigned char *ok;
     size_t nv, nok;             /* capacities: kept between frames */
@@ -30,6 +43,40 @@ static void lines_free(eng_lines **c)
     *c = NULL;
 }
 
+/* The pixel's footprint in the occluder frame: half its extent along X and
+ * Y, from the neighbouring pixels of the same surface. */
+static void footprint(const alf_effect *fx, const eng_gbuffer *gb, int i, int j, const double loc[3], double half[2])
+{
+    half[0] = half[1] = 0;
+    const int di[4] = {1, -1, 0, 0}, dj[4] = {0, 0, 1, -1};
+    size_t k = (size_t)j * gb->w + i;
+    for (int q = 0; q < 4; q++) {
+        int ii = i + di[q], jj = j + dj[q];
+        if (ii < 0 || jj < 0 || ii >= gb->w || jj >= gb->h) continue;
+        size_t kk = (size_t)jj * gb->w + ii;
+        if (gb->id[kk] != gb->id[k]) continue;
+        double nb[3];
+        alf_effect_to_local(fx, gb->pos + 3 * kk, nb);
+        for (int c = 0; c < 2; c++) half[c] = fmax(half[c], 0.5 * fabs(nb[c] - loc[c]));
+    }
+}
+
+/* Line a's values from its first lit pixel (i, j) into v. */
+static void line_fill(double *v, const eng_gbuffer *gb, const eng_surface *sf, int axis, int nl, int i, int j)
+{
+    double loc[3], half[2];
+    alf_effect_to_local(sf->fx, gb->pos + 3 * ((size_t)j * gb->w + i), loc);
+    footprint(sf->fx, gb, i, j, loc, half);
+    v[LINE_KEY] = loc[axis], v[LINE_Z] = loc[2], v[LINE_HALF] = half[axis];
+    for (int l = 0; l < nl; l++) {
+        double *w = v + LINE_VALUES + LINE_PER * l;
+        int n;
+        w[LINE_POINT] = alf_gather_axis(alf_effect_get_gather(sf->fx, l), axis, loc[axis], loc[2]);
+        w[LINE_MEAN] = alf_effect_footprint_axis(sf->fx, l, axis, loc, half[axis], &n, &w[LINE_FRINGE]);
+        w[LINE_N] = n;
+    }
+}
+
 /* Gathers each line's values into *pc (made or grown as needed); 0 when out
  * of memory, and the frame then gathers per pixel. The calling thread asks
  * progress (NULL: none) after each of its lines whether to stop (*stop). */
@@ -39,7 +86,7 @@ static int lines_fill(eng_lines **pc, const eng_gbuffer *gb, const eng_surface *
     int n = axis ? gb->h : gb->w, m = axis ? gb->w : gb->h;
     if (!*pc && !(*pc = calloc(1, sizeof **pc))) return 0;
     eng_lines *c = *pc;
-    c->n = n, c->stride = 2 + nl;
+    c->n = n, c->stride = LINE_VALUES + LINE_PER * nl;
     if (!eng_grow((void **)&c->v, &c->nv, (size_t)n * c->stride, sizeof *c->v) ||
         !eng_grow((void **)&c->ok, &c->nok, (size_t)n, 1)) {
         lines_free(pc);
@@ -57,13 +104,10 @@ static int lines_fill(eng_lines **pc, const eng_gbuffer *gb, const eng_surface *
 #pragma omp atomic write
             *stop = 1;
         }
-        double *v = c->v + (size_t)a * c->stride, loc[3];
         for (int b = 0; b < m; b++) {
-            size_t k = axis ? (size_t)a * gb->w + b : (size_t)b * gb->w + a;
-            if (!sf->lit[k]) continue;
-            alf_effect_to_local(sf->fx, gb->pos + 3 * k, loc);
-            v[0] = loc[axis], v[1] = loc[2];
-            for (int l = 0; l < nl; l++) v[2 + l] = alf_gather_axis(alf_effect_get_gather(sf->fx, l), axis, loc[axis], loc[2]);
+            int i = axis ? b : a, j = axis ? a : b;
+            if (!sf->lit[(size_t)j * gb->w + i]) continue;
+            line_fill(c->v + (size_t)a * c->stride, gb, sf, axis, nl, i, j);
             c->ok[a] = 1;
             break;
         }
@@ -71,12 +115,39 @@ static int lines_fill(eng_lines **pc, const eng_gbuffer *gb, const eng_surface *
     return 1;
 }
 
+/* Line a where the pixel at loc lies on it (key coordinate and Z agree),
+ * else NULL. */
 static const double *line_values(const eng_lines *c, int a, int axis, const double loc[3])
 {
     if (!c || !c->ok[a]) return NULL;
     const double *v = c->v + (size_t)a * c->stride;
     double eps = LINE_MATCH * (fabs(loc[axis]) + fabs(loc[2]));
-    return fabs(v[0] - loc[axis]) <= eps && fabs(v[1] - loc[2]) <= eps ? v + 2 : NULL;
+    return fabs(v[LINE_KEY] - loc[axis]) <= eps && fabs(v[LINE_Z] - loc[2]) <= eps ? v : NULL;
+}
+
+/* Whether line v's filter is the pixel's: its half width along the line's
+ * axis agrees too (a neighbour on another part of the same surface widens
+ * a pixel's footprint without moving it). */
+static int line_footprint_agrees(const double *v, int axis, const double loc[3], const double half[2])
+{
+    return fabs(v[LINE_HALF] - half[axis]) <= LINE_MATCH * (fabs(loc[axis]) + fabs(loc[2]));
+}
+
+/* The camera looks along the occluder's normal (either way) with up along
+ * +-v: then a column keeps X and a row Y on any plane of constant Z. */
+static int head_on(const eng_scene *s)
+{
+    double u[3], v[3], n[3], up[3], fwd[3], df = 0, dv = 0, sf = 0, sv = 0;
+    alf_error ae;
+    if (alf_occluder_frame(&s->occluder, u, v, n, &ae)) return 0;
+    eng_camera_basis(&s->camera, NULL, up, fwd);
+    if (eng_dot3(fwd, n) < 0) sf = 1;
+    if (eng_dot3(up, v) < 0) sv = 1;
+    for (int k = 0; k < 3; k++) {
+        double a = fwd[k] - (sf ? -n[k] : n[k]), b = up[k] - (sv ? -v[k] : v[k]);
+        df += a * a, dv += b * b;
+    }
+    return sqrt(df) <= HEAD_ON_TOL && sqrt(dv) <= HEAD_ON_TOL;
 }
 
 void eng_surface_release(eng_surface *sf)
@@ -222,13 +293,14 @@ eng_result eng_surface_prepare(eng_renderer *r, const eng_scene *s, alf_method m
     if (sf->planned) surface_spot(sf, gb);
     sf->lambda_min = INFINITY;
     for (int l = 0; l < s->spectrum.n; l++) sf->lambda_min = fmin(sf->lambda_min, s->spectrum.lambda[l]);
-    if (sf->planned && s->planar_screen && method != ALF_METHOD_BRUTE && levels <= 1) {
+    if (sf->planned && (s->planar_screen || head_on(s)) && !s->render.per_pixel && method != ALF_METHOD_BRUTE &&
+        levels <= 1) {
         int stop = 0;
         sf->lines = lines_fill(&sf->cols, gb, sf, 0, s->spectrum.n, r->progress, &stop) &&
                     lines_fill(&sf->rows, gb, sf, 1, s->spectrum.n, r->progress, &stop);
         if (stop) {
             sf->lines = 0;
-            return eng_fail(err, ENG_ERR_CANCELLED, "%s: cancelled while gathering the screen's lines", s->name);
+            return eng_fail(err, ENG_ERR_CANCELLED, "%s: cancelled while gathering the lines", s->name);
         }
     }
     return ENG_OK;
@@ -249,40 +321,34 @@ static eng_result surface_prepare(eng_renderer *r, const eng_scene *s, eng_frame
     return ENG_OK;
 }
 
-/* The pixel's footprint in the occluder frame: half its extent along X and
- * Y, from the neighbouring pixels of the same surface. */
-static void footprint(const alf_effect *fx, const eng_gbuffer *gb, int i, int j, const double loc[3], double half[2])
-{
-    half[0] = half[1] = 0;
-    const int di[4] = {1, -1, 0, 0}, dj[4] = {0, 0, 1, -1};
-    size_t k = (size_t)j * gb->w + i;
-    for (int q = 0; q < 4; q++) {
-        int ii = i + di[q], jj = j + dj[q];
-        if (ii < 0 || jj < 0 || ii >= gb->w || jj >= gb->h) continue;
-        size_t kk = (size_t)jj * gb->w + ii;
-        if (gb->id[kk] != gb->id[k]) continue;
-        double nb[3];
-        alf_effect_to_local(fx, gb->pos + 3 * kk, nb);
-        for (int c = 0; c < 2; c++) half[c] = fmax(half[c], 0.5 * fabs(nb[c] - loc[c]));
-    }
-}
-
 /* The picture integrates each pixel's footprint where fringes are finer than
  * it (the separable and table gathers); the shortest wavelength has the
  * finest fringes: if it needs no filter, none does. */
 static void filter_pixel(const eng_surface *sf, const eng_scene *s, const eng_gbuffer *gb, int i, int j,
-                         const double loc[3], double *irr, eng_shade_stats *st)
+                         const double loc[3], const double *cx, const double *cy, double *irr, eng_shade_stats *st)
 {
     double half[2], fr = INFINITY;
     int n[2] = {0, 0}, nl = s->spectrum.n;
     footprint(sf->fx, gb, i, j, loc, half);
-    for (int l = alf_effect_footprint_needed(sf->fx, sf->lambda_min, loc, half) ? 0 : nl; l < nl; l++) {
+    /* the lines' axis means where both lines' footprints are the pixel's,
+     * combined as alf_effect_footprint combines them */
+    int lines = cx && cy && line_footprint_agrees(cx, 0, loc, half) && line_footprint_agrees(cy, 1, loc, half);
+    int needed = alf_effect_footprint_needed(sf->fx, sf->lambda_min, loc, half);
+    for (int l = needed ? 0 : nl; l < nl; l++) {
         int nw[2];
         double fw;
-        irr[l] = alf_effect_footprint(sf->fx, l, loc, half, irr[l], nw, &fw);
+        if (lines) {
+            const double *wx = cx + LINE_VALUES + LINE_PER * l, *wy = cy + LINE_VALUES + LINE_PER * l;
+            nw[0] = (int)wx[LINE_N], nw[1] = (int)wy[LINE_N];
+            fw = fmin(wx[LINE_FRINGE], wy[LINE_FRINGE]);
+            if (nw[0] > 1 || nw[1] > 1) irr[l] = wx[LINE_MEAN] * wy[LINE_MEAN];
+        } else {
+            irr[l] = alf_effect_footprint(sf->fx, l, loc, half, irr[l], nw, &fw);
+        }
         for (int c = 0; c < 2; c++) n[c] = nw[c] > n[c] ? nw[c] : n[c];
         fr = fmin(fr, fw);
     }
+    st->line_filters += needed && lines;
     if (n[0] > 1 || n[1] > 1) {
         st->filtered++;
         for (int c = 0; c < 2; c++) st->points[c] = n[c] > st->points[c] ? n[c] : st->points[c];
@@ -307,13 +373,14 @@ static void alf_pixel(const eng_surface *sf, const eng_scene *s, const eng_gbuff
             irr[l] = f->irr[k * nl + l];
             continue;
         }
-        irr[l] = cx && cy ? cx[l] * cy[l]
+        irr[l] = cx && cy ? cx[LINE_VALUES + LINE_PER * l + LINE_POINT] * cy[LINE_VALUES + LINE_PER * l + LINE_POINT]
                           : alf_gather_irradiance_local(alf_effect_get_gather(sf->fx, l), loc[0], loc[1], loc[2]);
         f->irr[k * nl + l] = eng_float(irr[l]);
     }
     st->lit++;
+    st->line_points += cx && cy && !sf->prefilled;
     if (sf->prefilled ? sf->prefilled[k] == 2 : s->render.method != ALF_METHOD_BRUTE)
-        filter_pixel(sf, s, gb, i, j, loc, irr, st);
+        filter_pixel(sf, s, gb, i, j, loc, cx, cy, irr, st);
     /* Surface irradiance: the gather's value (through planes parallel to
      * the occluder) re-projected onto the surface, alf's one rule. A planar
      * screen is seen from behind, its normal along the light. */
