@@ -77,10 +77,8 @@ static void snap_free(snap *s) { free(s->irr), free(s->rgb); }
 /* A still scene rendered twice plans once; the second frame is the first. */
 static void still(const char *name, const eng_scene_overrides *o, int w)
 {
+    /* the box with its inset (341^2 at 1024^2): its frame is kept too */
     eng_scene s = scene(name, o, w, w);
-    /* the main view's cache: the box's inset (341^2 at 1024^2, half a
-     * minute a render) and its reuse are test_inset's */
-    s.render.inset = 0;
     eng_frame *f = frame_for(&s);
     render(&s, f);
     int planned = f->gathers_planned;
@@ -159,7 +157,6 @@ int main(void)
         eng_frame_destroy(f);
 
         eng_scene bx = scene("box", NULL, BOX_RES, BOX_RES);
-        bx.render.inset = 0; /* as in still() */
         f = frame_for(&bx);
         render(&bx, f);
         long lit0 = lit_pixels(f);

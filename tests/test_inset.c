@@ -7,7 +7,8 @@
  * at the points the inset's pixels see, found by intersecting each pixel's
  * ray (pinhole geometry written here too) with the box's top. Then the
  * fringes' contrast, the spot's share of the inset, pixels per fringe, the
- * framing rule, determinism, reuse, the raw frame left alone, and
+ * framing rule, the line gathers of a head-on view against the same frames
+ * gathered per pixel, determinism, reuse, the raw frame left alone, and
  * alf-render's flags. */
 #include "check.h"
 #include "eng_scene.h"
@@ -278,7 +279,10 @@ static void determinism(void)
     size_t n = 96 * 96, ni = (size_t)32 * 32;
     int same = a->inset_shown && b->inset_shown && !memcmp(a->png->pixels, b->png->pixels, (size_t)a->png->stride * 96) &&
                !memcmp(a->inset->irr, b->inset->irr, sizeof *a->irr * ni);
-    check_true("inset: same bytes at 1 and 2 threads", same, "PNG and the inset's irradiance");
+    char lw[96];
+    snprintf(lw, sizeof lw, "PNG and the inset's irradiance; %ld of its %ld lit pixels from lines",
+             a->inset_shown ? a->inset->line_points : 0, a->inset_shown ? a->inset->lit : 0);
+    check_true("inset: same bytes at 1 and 2 threads", same && a->inset->line_points > 0, lw);
     check_true("inset: the raw frame is the main view's",
                !memcmp(a->irr, off->irr, sizeof *a->irr * n) && !memcmp(a->rgb, off->rgb, sizeof *a->rgb * n * 3),
                "irradiance and rgb equal the frame without it");
@@ -303,6 +307,79 @@ static void determinism(void)
                    kept == a->inset,
                "as a fresh frame's");
     eng_frame_destroy(a), eng_frame_destroy(b), eng_frame_destroy(off);
+}
+
+static eng_frame *render_scene(const eng_scene *s)
+{
+    eng_frame *f = frame_for(s);
+    eng_error e;
+    if (eng_frame_render(s, f, &e)) {
+        printf("render %s: %s\n", s->name, e.msg);
+        exit(1);
+    }
+    return f;
+}
+
+/* Worst |a - b| of two frames' raw irradiance and linear rgb over each's
+ * peak (b's). */
+static void frame_diff(const eng_frame *a, const eng_frame *b, double *irr, double *rgb)
+{
+    size_t n = (size_t)a->w * a->h;
+    double pi = 0, pr = 0, di = 0, dr = 0;
+    for (size_t k = 0; k < n * a->nl; k++) pi = fmax(pi, b->irr[k]), di = fmax(di, fabs(a->irr[k] - b->irr[k]));
+    for (size_t k = 0; k < 3 * n; k++) pr = fmax(pr, b->rgb[k]), dr = fmax(dr, fabs(a->rgb[k] - b->rgb[k]));
+    *irr = pi > 0 ? di / pi : INFINITY, *rgb = pr > 0 ? dr / pr : INFINITY;
+}
+
+/* A head-on view shares one gather (and one footprint filter) per column and
+ * row: the same frame gathered pixel by pixel (render.per_pixel) must agree
+ * to 1e-9 of its peak. Then a view where the lines' rule for the filter
+ * matters: the box moved so that its top's edge crosses the spot, seen
+ * head-on from beside it, so that the side face, the same mesh, widens the
+ * footprints of the top's last pixels along X without moving them. */
+static void compare_lines(const char *what, const eng_scene *s, const eng_frame *a, const eng_frame *b)
+{
+    double di, dr;
+    frame_diff(a, b, &di, &dr);
+    printf("     %s: %ld lit, %ld filtered; lines gave %ld points, %ld filters; per pixel %ld, %ld\n", what, a->lit,
+           a->filtered, a->line_points, a->line_filters, b->line_points, b->line_filters);
+    char name[128], msg[256];
+    snprintf(name, sizeof name, "%s: lines vs per pixel", what);
+    snprintf(msg, sizeof msg, "irradiance %.2e, rgb %.2e of peak <= 1e-9", di, dr);
+    check_report(di <= 1e-9 && dr <= 1e-9, name, "%s", msg);
+    snprintf(name, sizeof name, "%s: the lines serve the lit pixels", what);
+    check_report(a->line_points >= 0.5 * a->lit && a->line_filters > 0 && a->filtered > 0 && !b->line_points, name,
+                 "%ld of %ld points, %ld filters from lines; none with per_pixel (%s)", a->line_points, a->lit,
+                 a->line_filters, s->name);
+}
+
+static void lines(void)
+{
+    eng_scene s = scene("box", NULL, 192, 192);
+    eng_frame *a = render_scene(&s);
+    s.render.per_pixel = 1;
+    eng_frame *b = render_scene(&s);
+    if (a->inset_shown && b->inset_shown) compare_lines("box 192x192's inset", &s, a->inset, b->inset);
+    else check_true("box 192x192: inset drawn", 0, "no inset");
+    check_true("box 192x192: the main view takes no lines", !a->line_points, "its camera is not head-on");
+    eng_frame_destroy(a), eng_frame_destroy(b);
+
+    s = scene("box", NULL, 96, 96);
+    s.render.inset = 0;
+    double d = OCC_Y - TOP_Y, xc = d * tan(POLAR) * cos(AZIMUTH), zc = d * tan(POLAR) * sin(AZIMUTH);
+    s.meshes[1].box.centre[2] = zc - 0.5 * s.meshes[1].box.size[2];
+    double eye[3] = {xc - 5 * MM, TOP_Y + 10 * MM, zc + 0.5 * MM}, tgt[3] = {eye[0], 0, eye[2]}, up[3] = {0, 0, -1};
+    s.camera = eng_camera_look_at(eye, tgt, up, 66 * DEG, 1 * MM, 200 * MM);
+    a = render_scene(&s);
+    s.render.per_pixel = 1;
+    b = render_scene(&s);
+    compare_lines("box's edge head-on 96x96", &s, a, b);
+    /* every lit pixel filtered: those whose point but not filter came from
+     * the lines are the ones the side face widened */
+    check_report(a->filtered == a->lit && a->line_filters < a->line_points, "box's edge: footprints widened on a line",
+                 "%ld of %ld pixels on their lines keep a filter of their own", a->line_points - a->line_filters,
+                 a->line_points);
+    eng_frame_destroy(a), eng_frame_destroy(b);
 }
 
 static char bin[512];
@@ -355,6 +432,7 @@ int main(int argc, char **argv)
     (void)argc;
     check_build_dir(argv[0], bin, sizeof bin);
     framing();
+    lines();
     determinism();
     cli();
     defaults();

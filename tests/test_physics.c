@@ -551,7 +551,7 @@ static void wavy_picture(void)
 static void readme_numbers(void)
 {
     eng_scene s = scene("box", NULL, 512, 512);
-    s.render.inset = 0; /* the main view's numbers; test_inset checks the inset (8 s more here) */
+    /* with its inset (f->lit and the filter's numbers are the main view's) */
     eng_frame *f = frame_for(&s);
     render(&s, f);
     char what[200];
