@@ -261,6 +261,13 @@ double eng_scene_bytes(const eng_scene *s)
      * normal, albedo, id, depth; the shader's two masks; bins and lines */
     double frame = px * (4 * nl + 12 + 3), gbuf = px * (24 + 12 + 12 + 4 + 4), masks = 2 * px;
     double shadow = s->shadows ? (double)ENG_SHADOW_SIZE * ENG_SHADOW_SIZE * (4 + 4) : 0;
-    double lines = (double)(s->render.w + s->render.h) * (2 + nl) * 8;
-    return frame + gbuf + masks + shadow + lines;
+    /* a line: key, Z, half width, then value, mean, count, fringe per wavelength */
+    double lines = (double)(s->render.w + s->render.h) * (3 + 4 * nl) * 8;
+    double inset = 0;
+    if (s->render.inset) {
+        eng_scene si = *s;
+        si.render.w /= ENG_INSET_FRACTION, si.render.h /= ENG_INSET_FRACTION, si.render.inset = 0;
+        inset = eng_scene_bytes(&si);
+    }
+    return frame + gbuf + masks + shadow + lines + inset;
 }

@@ -10,7 +10,6 @@
 #include <stdio.h>
 #include <string.h>
 
-#define INSET_FRACTION 3    /* the inset's width and height: the picture's over this */
 #define INSET_BORDER 2      /* pixels of white around it */
 #define INSET_MIN 8         /* pixels a side below which no inset is drawn */
 
@@ -117,7 +116,7 @@ void eng_scene_spot_centre(const eng_scene *s, const alf_box *spot, double c[3])
 eng_result eng_frame_inset(const eng_scene *s, eng_frame *f, eng_error *err)
 {
     f->inset_shown = 0;
-    int iw = f->w / INSET_FRACTION, ih = f->h / INSET_FRACTION;
+    int iw = f->w / ENG_INSET_FRACTION, ih = f->h / ENG_INSET_FRACTION;
     if (!s->render.inset || !f->has_spot || iw < INSET_MIN || ih < INSET_MIN) return ENG_OK;
     double t0 = omp_get_wtime();
     eng_scene si = *s;
@@ -134,6 +133,12 @@ eng_result eng_frame_inset(const eng_scene *s, eng_frame *f, eng_error *err)
     si.render.w = iw, si.render.h = ih;
     si.render.exposure = 0; /* its own peak to white: the fringes, not the room */
     si.render.inset = 0;
+    /* one cap over both views' optics: the inset's gathers get what the
+     * main view's leave (its buffers are in eng_scene_bytes already) */
+    alf_effect_info mi;
+    alf_effect_get_info(f->renderer->surface.fx, &mi);
+    double cap = s->render.max_bytes > 0 ? s->render.max_bytes : alf_memory_default();
+    si.render.max_bytes = fmax(cap - mi.bytes, 1.0); /* 0 would be the default: 1 byte refuses any plan */
     if ((e = inset_render(&si, f, err))) return e;
     f->inset_camera = si.camera;
     inset_draw(s, f);

@@ -257,19 +257,23 @@ void eng_frame_set_progress(eng_frame *f, int (*fn)(void *user, double fraction,
  * side (f->inset_shown 0). Accumulation does not draw it: a viewer calls
  * this after eng_accum_step. */
 eng_result eng_frame_inset(const eng_scene *s, eng_frame *f, eng_error *err);
+/* The inset's width and height for a w x h picture. */
+#define ENG_INSET_FRACTION 3
 /* The camera that frames a lit spot (eng_frame.spot, occluder frame of s's
  * occluder) for a w x h image, by eng.h's framing rule over the spot box's
  * corners: with view's direction, up and lens (alf-view's orbit camera),
  * or, view NULL, head-on along the occluder's normal with the scene
- * camera's lens and its forward as up (the inset). */
+ * camera's lens and up along the occluder's +-v, whichever is nearer the
+ * scene camera's forward (the inset). */
 eng_result eng_scene_spot_camera(const eng_scene *s, const alf_box *spot, const eng_camera *view, int w, int h,
                                  eng_camera *out, eng_error *err);
 /* The spot box's centre in world space. */
 void eng_scene_spot_centre(const eng_scene *s, const alf_box *spot, double c[3]);
 /* Bytes a render of s allocates for its frame, G-buffer, rasteriser bins,
- * masks and shadow map (the gathers' samples and tables come on top; alf's
- * caps bound them): what a program checks against a memory cap before it
- * creates the frame. */
+ * masks, line caches and shadow map, and those of its inset's frame where
+ * render.inset asks for one (the gathers' samples and tables come on top;
+ * render.max_bytes bounds them, the main view's and the inset's together):
+ * what a program checks against a memory cap before it creates the frame. */
 double eng_scene_bytes(const eng_scene *s);
 /* OpenEXR, 32-bit float, lossless: channel Y of the irradiance for one
  * wavelength, else B, G, R of the linear sRGB; the same numbers as the PFM

@@ -13,6 +13,7 @@
 #include "check.h"
 #include "eng_scene.h"
 #include "frames.h"
+#include <math.h>
 #include <omp.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -269,6 +270,15 @@ static void framing(void)
 }
 
 /* Threads, reuse, and the raw frame: all at 96x96 (a 32x32 inset). */
+
+/* Counts the progress reports of the inset's own frame ("inset: <stage>"). */
+static int count_inset_stages(void *user, double fraction, double eta_s, const char *stage)
+{
+    (void)fraction, (void)eta_s;
+    if (!strncmp(stage, "inset:", 6)) ++*(int *)user;
+    return 0;
+}
+
 static void determinism(void)
 {
     omp_set_num_threads(1);
@@ -298,14 +308,29 @@ static void determinism(void)
     char what[96];
     snprintf(what, sizeof what, "%ld bytes differ outside, %ld inside", outside, inside);
     check_true("inset: the PNG changes only inside the inset", outside == 0 && inside > 0, what);
-    eng_frame *kept = a->inset;
+    /* A second render of the same scene into b keeps b's inset: no stage of
+     * the inset's own frame runs ("inset: ..." progress), and its bytes are
+     * a fresh frame's (a's). */
     eng_scene s = scene("box", NULL, 96, 96);
     eng_error e;
+    int inset_stages = 0;
+    eng_frame_set_progress(b, count_inset_stages, &inset_stages);
     int ok = !eng_frame_render(&s, b, &e);
+    eng_frame_set_progress(b, NULL, NULL);
+    snprintf(what, sizeof what, "%d stages of the inset's frame ran", inset_stages);
     check_true("inset: a second render keeps the inset's frame and bytes",
                ok && b->inset_shown && !memcmp(a->png->pixels, b->png->pixels, (size_t)a->png->stride * 96) &&
-                   kept == a->inset,
-               "as a fresh frame's");
+                   inset_stages == 0,
+               what);
+    /* and a changed scene does render it again (the count can see it) */
+    eng_scene moved = s;
+    moved.occluder.x.width *= 1.01;
+    inset_stages = 0;
+    eng_frame_set_progress(b, count_inset_stages, &inset_stages);
+    ok = !eng_frame_render(&moved, b, &e);
+    eng_frame_set_progress(b, NULL, NULL);
+    snprintf(what, sizeof what, "%d stages of the inset's frame ran", inset_stages);
+    check_true("inset: a changed aperture renders the inset again", ok && inset_stages > 0, what);
     eng_frame_destroy(a), eng_frame_destroy(b), eng_frame_destroy(off);
 }
 
@@ -427,6 +452,44 @@ static void cli(void)
     remove("build/ti.png"), remove("build/ti.pfm");
 }
 
+/* 1 when the box at 96x96 renders under an optics cap of cap bytes. */
+static int fits(int inset, double cap)
+{
+    eng_scene s = scene("box", NULL, 96, 96);
+    s.render.inset = inset;
+    s.render.max_bytes = cap;
+    eng_frame *f = NULL;
+    eng_error e;
+    int ok = !eng_frame_create(96, 96, s.spectrum.n, &f, &e) && !eng_frame_render(&s, f, &e);
+    eng_frame_destroy(f);
+    return ok;
+}
+
+/* The smallest cap (to 1 %) at which the box renders, by bisection. */
+static double least_cap(int inset)
+{
+    double lo = 1e3, hi = 1e9;
+    while (hi > 1.01 * lo) {
+        double mid = sqrt(lo * hi);
+        if (fits(inset, mid)) hi = mid;
+        else lo = mid;
+    }
+    return hi;
+}
+
+/* One memory cap bounds both views' optics: the inset's gathers get what
+ * the main view's leave, so the inset needs a larger cap than the main
+ * view alone (it used to be given the whole cap again). */
+static void memory(void)
+{
+    double main_only = least_cap(0), both = least_cap(1);
+    char what[128];
+    snprintf(what, sizeof what, "main view alone from %.4g MB, with its inset from %.4g MB", main_only / 1048576,
+             both / 1048576);
+    check_true("inset: the main view and its inset share one memory cap", both > 1.05 * main_only, what);
+    check_true("inset: under the main view's own least cap the inset is refused", !fits(1, main_only), what);
+}
+
 int main(int argc, char **argv)
 {
     (void)argc;
@@ -436,5 +499,6 @@ int main(int argc, char **argv)
     determinism();
     cli();
     defaults();
+    memory();
     return check_summary("test_inset");
 }
