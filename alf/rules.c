@@ -252,8 +252,9 @@ alf_result alf__gather_set_update(alf_gather_set *s, const alf_gather_desc *desc
      * were made under refuses them, as a fresh set would) */
     double held = base + set_held(next, n);
     if (n > 0 && held > cap)
-        return alf__fail(err, ALF_ERR_ALLOC, "gather set update: the %d kept gathers need %.4g MB, over the memory cap "
-                         "of %.4g MB (%s)", nk, held / (1024.0 * 1024.0), cap / (1024.0 * 1024.0), field);
+        return alf__fail(err, ALF_ERR_ALLOC, "gather set update: about %.4g MB needed (its structs and %d kept "
+                         "gathers), over the memory cap of %.4g MB (%s)", held / (1024.0 * 1024.0), nk,
+                         cap / (1024.0 * 1024.0), field);
     /* descs[0]'s hook reports the whole update, a gather made a unit */
     alf__prog pr;
     alf__prog_begin(&pr, n > 0 ? descs[0].progress : NULL, 0.0);

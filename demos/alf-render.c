@@ -182,6 +182,13 @@ static int check_args(const options *o)
     if (o->inset_pfm && o->frames > 1)
         return cli_fail(prog, "--inset-pfm writes one frame; use it without --frames (got --frames)");
     if (o->inset_pfm && o->inset == 0) return cli_fail(prog, "--inset-pfm '%s' needs the inset (got --inset off)", o->inset_pfm);
+    /* one file each: two outputs on one path would leave only the last */
+    const char *paths[4] = {o->out, o->pfm, o->exr, o->inset_pfm}, *flags[4] = {"-o", "--pfm", "--exr", "--inset-pfm"};
+    for (int i = 0; i < 4; i++)
+        for (int j = i + 1; j < 4; j++)
+            if (paths[i] && paths[j] && !strcmp(paths[i], paths[j]))
+                return cli_fail(prog, "%s and %s both name '%s': give each output its own file", flags[i], flags[j],
+                                paths[i]);
     return -1;
 }
 
@@ -349,7 +356,7 @@ static int memory_check(const options *o, eng_scene *s)
     double need = eng_scene_bytes(s), cap = cli_memory_cap(o->max_mb);
     s->render.max_bytes = fmax(cap - need, 1.0); /* 0 would be the default: 1 byte refuses any plan */
     if (need <= cap) return 0;
-    return cli_fail(prog, "%dx%d at %d wavelengths needs about %.0f MB, over the memory cap of %.0f MB%s", s->render.w,
+    return cli_fail(prog, "%dx%d at %d wavelengths needs about %.4g MB, over the memory cap of %.4g MB%s", s->render.w,
                     s->render.h, s->spectrum.n, need / 1048576.0, cap / 1048576.0, cli_memory_why(o->max_mb));
 }
 

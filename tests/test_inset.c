@@ -430,6 +430,7 @@ static void cli(void)
         {"box --res 48x48 --inset off --inset-pfm build/ti.pfm -o build/ti.png", "--inset off"},
         {"young --res 48x48 --inset-pfm build/ti.pfm -o build/ti.png", "no inset"},
         {"box --res 48x48 --inset-pfm build/ti.txt -o build/ti.png", "build/ti.txt"},
+        {"box --res 48x48 --pfm build/ti.pfm --inset-pfm build/ti.pfm -o build/ti.png", "both name 'build/ti.pfm'"},
     };
     for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++) {
         remove("build/ti.png"), remove("build/ti.pfm");
