@@ -144,8 +144,12 @@ static int parse_args(int argc, char **argv, options *o)
 
 /* Reads and checks every line of stdin before anything is computed: 0 with
  * *out (the caller frees it) holding *n points, else the exit status. */
-static int read_points(double **out, size_t *n_out)
+static int read_points(double **out, size_t *n_out, const options *o)
 {
+    /* the array doubles as it grows, and while realloc moves it both copies
+     * are held: checked against the cap before each growth, so a huge stdin
+     * is refused before it is read into memory */
+    double mem_cap = cli_memory_cap(o->max_mb);
     size_t cap = 1024, n = 0;
     double *pts = malloc(sizeof *pts * 3 * cap);
     char line[1024];
@@ -171,6 +175,14 @@ static int read_points(double **out, size_t *n_out)
             return 2;
         }
         if (n == cap) {
+            double need = (double)sizeof *pts * 3 * (3.0 * cap) + (double)(2 * cap) * sizeof(double);
+            if (need > mem_cap) {
+                fprintf(stderr, "alf-probe: stdin line %ld: more than %zu points need about %.4g MB, over the memory "
+                        "cap of %.4g MB%s\n", lineno, n, need / 1048576.0, mem_cap / 1048576.0,
+                        cli_memory_why(o->max_mb));
+                free(pts);
+                return 2;
+            }
             cap *= 2;
             double *q = realloc(pts, sizeof *pts * 3 * cap);
             if (!q) break;
@@ -220,7 +232,7 @@ int main(int argc, char **argv)
     if (rc >= 0) return rc;
     double *pts;
     size_t n;
-    if ((rc = read_points(&pts, &n))) return rc;
+    if ((rc = read_points(&pts, &n, &o))) return rc;
     if (n == 0) {
         free(pts);
         return 0;

@@ -443,6 +443,16 @@ static void programs(void)
     program_refusal("alf-probe --max-memory 1: exit 2, stdout empty", cmd, NULL);
     snprintf(cmd, sizeof cmd, "%s/alf-probe %s", bin, probe);
     program_runs("alf-probe without the cap: exit 0", cmd, NULL);
+    /* 300000 points: the array that holds them (doubling, both copies while
+     * it moves) is refused before stdin is read into it */
+    f = fopen(DIR "/many.txt", "w");
+    for (int i = 0; f && i < 300000; i++) fputs("0 0 10\n", f);
+    if (f) fclose(f);
+    const char *many = "--aperture rect --width 0.5 --wavelength 500 < " DIR "/many.txt";
+    snprintf(cmd, sizeof cmd, "%s/alf-probe %s --max-memory 5", bin, many);
+    program_refusal("alf-probe: 300000 points over --max-memory 5 refused while reading", cmd, NULL);
+    snprintf(cmd, sizeof cmd, "%s/alf-probe %s --max-memory 50", bin, many);
+    program_runs("alf-probe: the same points under --max-memory 50: exit 0", cmd, NULL);
     /* the fabric's gathers at 8 wavelengths: 0.9 MB each, the frame 1 MB */
     const char *fabric = "fabric --res 64x64 --white --wavelengths 8";
     snprintf(cmd, sizeof cmd, "%s/alf-render %s --quiet --max-memory 3 -o " DIR "/fabric.png", bin, fabric);
