@@ -204,10 +204,30 @@ static inline double table_work(const alf_tx_desc *td, double lambda, double Xlo
 #endif
 static inline int fuzz_eta_cap(void *user, double fraction, double eta_s, const char *stage)
 {
-    (void)user, (void)fraction, (void)stage;
-    return eta_s > FUZZ_ETA_MAX;
+    (void)fraction, (void)stage;
+    int *fired = user;
+    *fired |= eta_s > FUZZ_ETA_MAX;
+    return *fired; /* once asked, every later report too */
 }
-static const alf_progress fuzz_eta_hook = {fuzz_eta_cap, NULL};
+
+/* What the input's last byte sets beside its fields (so that the fields'
+ * decoding is that of the corpus before): the ETA hook with its own flag,
+ * and half the time a memory cap from 4 KiB to 128 MiB (2^(12+k)), which
+ * reaches the planner's refusals and their clean-up under ASan. */
+typedef struct fuzz_caps {
+    alf_progress hook;
+    int fired;
+    double max_bytes; /* 0: the default */
+} fuzz_caps;
+
+static inline void fuzz_caps_init(fuzz_caps *l, const uint8_t *data, size_t size)
+{
+    unsigned v = size ? data[size - 1] : 0;
+    l->fired = 0;
+    l->hook = (alf_progress){fuzz_eta_cap, &l->fired};
+    l->max_bytes = v & 1 ? ldexp(1.0, 12 + (int)((v >> 1) % 16)) : 0.0;
+}
+
 
 /* A brute gather's term (one sample pair of the two axes) costs about five
  * of a separable axis's (measured: 2e6 a second against 1e7). */

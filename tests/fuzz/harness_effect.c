@@ -140,14 +140,17 @@ int fuzz_effect(const uint8_t *data, size_t size)
     if (!(work * (nw > 1 ? nw : 1) <= FUZZ_WORK_MAX)) return 0;
     /* the tables of a plan from the desc's box (and below, from a box) */
     if (d.has_receivers && !(box_table_work(&d, &d.receivers, lmin, nw, samples) <= FUZZ_WORK_MAX)) return 0;
-    d.progress = &fuzz_eta_hook;
+    fuzz_caps lim;
+    fuzz_caps_init(&lim, data, size);
+    d.progress = &lim.hook;
+    d.max_bytes = lim.max_bytes;
     alf_effect *fx = (alf_effect *)&d;  /* must be overwritten */
     alf_error e;
     memset(&e, 0, sizeof e);
     alf_result r = alf_effect_create(&d, &fx, &e);
     if (r) {
         int bad = 0;
-        if (!(known(r) || r == ALF_ERR_CANCELLED) || !e.msg[0])
+        if (!(known(r) || (r == ALF_ERR_CANCELLED && lim.fired)) || !e.msg[0])
             bad = fuzz_fail("effect", "create rejected (code %d) without a message", r);
         if (fx) bad = fuzz_fail("effect", "create rejected (%s), but *out is not NULL", e.msg);
         return bad;
@@ -186,7 +189,7 @@ int fuzz_effect(const uint8_t *data, size_t size)
         r = ALF_OK;  /* no new plan: shade what create planned, or be refused */
     }
     if (r) {
-        if (!(known(r) || r == ALF_ERR_CANCELLED) || !e.msg[0])
+        if (!(known(r) || (r == ALF_ERR_CANCELLED && lim.fired)) || !e.msg[0])
             bad = fuzz_fail("effect", "plan rejected (code %d) without a message", r);
     } else if (how < 3) {
         planned = 1;

@@ -134,13 +134,16 @@ int fuzz_gather(const uint8_t *data, size_t size)
     if (getenv("FUZZ_DEBUG"))
         fprintf(stderr, "levels %d theta_max %g %g receivers %ld far %d\n", d.levels, d.theta_max[0], d.theta_max[1],
                 d.receiver_count, d.far_field);
-    d.progress = &fuzz_eta_hook;
+    fuzz_caps lim;
+    fuzz_caps_init(&lim, data, size);
+    d.progress = &lim.hook;
+    d.max_bytes = lim.max_bytes;
     alf_gather *g = (alf_gather *)&d;  /* must be overwritten */
     alf_result r = bad ? ALF_OK : alf_gather_create(&d, &g, &e);
     if (bad) {
         g = NULL;
     } else if (r) {
-        if (!(known(r) || r == ALF_ERR_CANCELLED) || !e.msg[0])
+        if (!(known(r) || (r == ALF_ERR_CANCELLED && lim.fired)) || !e.msg[0])
             bad = fuzz_fail("gather", "rejected (code %d) without a message: '%s'", r, e.msg);
         if (g) bad = fuzz_fail("gather", "rejected (%s), but *out is not NULL", e.msg);
         g = NULL;
