@@ -497,10 +497,11 @@ typedef struct alf_plan {
                                O(s^4) terms (0 for the paraxial model, which keeps only quadratic terms) */
     int far_field_beyond;   /* a forced far field whose far_field_error > max(tol, 1e-3) (an axis's far
                                is ALF_FAR_FORCED_BEYOND) */
-    double bytes;           /* the most the gather holds at once while it is made (= what it keeps, but
-                               for a far-field table built and dropped): its structs, transformers,
-                               samples, far-field and X x 1/Z tables and planning scratch, each sized
-                               before it is allocated (Memory, below) */
+    double bytes;           /* the most the gather holds at once while it is made (more than it keeps:
+                               a far-field table built and dropped, the intervals, the Gauss rule's kinks
+                               and pieces, and earlier Gauss passes' samples count while they are held):
+                               its structs, transformers, samples, far-field and X x 1/Z tables and
+                               planning scratch, each sized before it is allocated (Memory, below) */
     double max_bytes;       /* the cap it was made under (desc.max_bytes, 0 resolved) */
     char reason[1024];      /* one line of prose, written from the fields above: what was chosen and why.
                                For people; test the fields */

@@ -248,7 +248,8 @@ int eng_camera_project(const eng_camera *c, int w, int h, const double p[3],
  * distance D when |x| <= (D + z) tan(fovy/2) aspect and |y| <= (D + z)
  * tan(fovy/2). znear becomes half the nearest point's depth, zfar at least
  * twice the farthest one's (and no nearer than c's). Orthographic: the view
- * volume's size fits the points instead, the eye distance kept. ENG_ERR_PARAM
+ * volume's size fits the points instead, the eye distance kept unless the
+ * nearest point would then lie behind the eye (it moves back to sy - 2 zmin). ENG_ERR_PARAM
  * for a bad camera, no points, or points with no extent across the view. */
 eng_result eng_camera_frame_box(const eng_camera *c, const double (*pts)[3], int n, int w, int h, eng_camera *out,
                                 eng_error *err);
