@@ -246,6 +246,7 @@ typedef struct render_progress {
     cli_progress bar, plan;
     int k, frames, quiet, planning;
     char what[96];
+    double stage_s; /* planning's clock when its stage began */
 } render_progress;
 
 static int plan_update(render_progress *p, const char *what, double fraction, double eta_s)
@@ -255,8 +256,15 @@ static int plan_update(render_progress *p, const char *what, double fraction, do
         cli_progress_begin(&p->plan, prog, p->quiet);
         p->planning = 1;
     }
+    char was[sizeof p->what];
+    snprintf(was, sizeof was, "%s", p->what);
     if (p->frames > 1) snprintf(p->what, sizeof p->what, "frame %d of %d, %s", p->k + 1, p->frames, what);
     else snprintf(p->what, sizeof p->what, "%s", what);
+    if (strcmp(was, p->what)) { /* a new stage counts its tenths, and its ETA, afresh */
+        p->plan.last_decile = -1;
+        p->stage_s = cli_progress_elapsed(&p->plan);
+    }
+    if (eta_s < 0 && fraction > 0) eta_s = (cli_progress_elapsed(&p->plan) - p->stage_s) * (1 - fraction) / fraction;
     p->plan.what = p->what;
     return cli_progress_update(&p->plan, fraction, eta_s);
 }

@@ -93,14 +93,19 @@ static int lines_fill(eng_lines **pc, const eng_gbuffer *gb, const eng_surface *
         return 0;
     }
     memset(c->ok, 0, (size_t)n);
+    int filled = 0;
 #pragma omp parallel for schedule(dynamic, 4)
     for (int a = 0; a < n; a++) {
-        int halt;
+        int halt, done;
 #pragma omp atomic read
         halt = *stop;
         if (halt) continue;
-        /* the planner said 1 already: the stage is done but for these */
-        if (progress && omp_get_thread_num() == 0 && progress->fn(progress->user, 1.0, -1.0, "lines")) {
+#pragma omp atomic capture
+        done = filled++;
+        /* its own stage, columns then rows: a screen's lines at many
+         * wavelengths of long sums take seconds */
+        if (progress && omp_get_thread_num() == 0 &&
+            progress->fn(progress->user, 0.5 * (axis + (double)done / n), -1.0, "lines")) {
 #pragma omp atomic write
             *stop = 1;
         }
@@ -112,6 +117,8 @@ static int lines_fill(eng_lines **pc, const eng_gbuffer *gb, const eng_surface *
             break;
         }
     }
+    /* the axis done: columns end the stage's first half, rows all of it */
+    if (progress && !*stop && progress->fn(progress->user, 0.5 * (axis + 1), -1.0, "lines")) *stop = 1;
     return 1;
 }
 

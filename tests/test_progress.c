@@ -392,15 +392,19 @@ static void colour_test(void)
 
 /* What a frame's hook saw, by stage. */
 typedef struct frame_rec {
-    rec plan, render;
+    rec plan, lines, render; /* the planner's stages, a screen's line gathers (its own stage), the tiles */
     int order_ok, in_render, cancel_plan;
 } frame_rec;
 
 static int frame_hook(void *user, double f, double eta, const char *stage)
 {
     frame_rec *r = user;
+    if (!strcmp(stage, "planning: lines")) {
+        if (r->in_render || r->plan.calls == 0) r->order_ok = 0;
+        return hook(&r->lines, f, eta, stage);
+    }
     if (!strncmp(stage, "planning", 8)) {
-        if (r->in_render) r->order_ok = 0;
+        if (r->in_render || r->lines.calls) r->order_ok = 0;
         return hook(&r->plan, f, eta, stage) || (r->cancel_plan && r->plan.calls >= 2);
     }
     r->in_render = 1;
@@ -439,17 +443,19 @@ static void frame(void)
                r.render.calls == 0, what);
     memset(&r, 0, sizeof r);
     r.order_ok = 1;
-    rec_init(&r.plan, 0), rec_init(&r.render, 0);
+    rec_init(&r.plan, 0), rec_init(&r.lines, 0), rec_init(&r.render, 0);
     eng_result rb = eng_frame_render(&s, bare, &e), rf = eng_frame_render(&s, f, &e);
-    snprintf(what, sizeof what, "planning %d calls (%g to %g), rendering %d (%g to %g), %s; pixels %s", r.plan.calls,
-             r.plan.first, r.plan.last, r.render.calls, r.render.first, r.render.last,
+    snprintf(what, sizeof what, "planning %d calls (%g to %g), lines %d (%g to %g), rendering %d (%g to %g), %s; "
+             "pixels %s", r.plan.calls, r.plan.first, r.plan.last, r.lines.calls, r.lines.first, r.lines.last,
+             r.render.calls, r.render.first, r.render.last,
              r.order_ok ? "planning first" : "PLANNING AFTER RENDERING",
              !rb && !rf && !memcmp(bare->png->pixels, f->png->pixels, (size_t)f->png->stride * f->h) &&
                      !memcmp(bare->irr, f->irr, sizeof *f->irr * 96 * 96)
                  ? "the same"
                  : "DIFFER");
-    check_true("frame: both stages rise to 1; the frame the same as without",
+    check_true("frame: planning, lines and rendering each rise to 1; the frame the same as without",
                !rb && !rf && r.plan.calls >= 2 && r.plan.first == 0 && r.plan.last == 1 && r.plan.rising &&
+                   r.lines.calls >= 2 && r.lines.last == 1 && r.lines.rising &&
                    r.render.last == 1 && r.render.rising && r.order_ok &&
                    !memcmp(bare->png->pixels, f->png->pixels, (size_t)f->png->stride * f->h) &&
                    !memcmp(bare->irr, f->irr, sizeof *f->irr * 96 * 96),
