@@ -254,6 +254,10 @@ alf_result alf_effect_update(alf_effect *e, const alf_effect_desc *d, alf_error 
          * as it was, so the effect is swapped only on success */
         c->set = e->set;
         if (d->has_receivers) r = alf_effect_plan_box(c, &d->receivers, err);
+        /* unplanned, the set still holds the old gathers until a plan
+         * drops or keeps them: info.bytes counts them */
+        for (int l = 0; !r && !d->has_receivers && l < alf_gather_set_count(c->set); l++)
+            c->bytes += alf_gather_get_plan(alf_gather_set_get(c->set, l))->bytes;
         if (!r) *e = *c;
     }
     free(c);

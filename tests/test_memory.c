@@ -380,6 +380,16 @@ static void effect_caps(void)
              e.msg);
     check_true("effect update under a byte less: ALF_ERR_ALLOC, the plan before stays",
                res == ALF_ERR_ALLOC && info.planned && info.bytes == E, what);
+    /* an update without receivers unplans the effect, but its set still
+     * holds the gathers until the next plan: info.bytes counts them */
+    d.max_bytes = 0;
+    d.has_receivers = 0;
+    d.tol *= 2;
+    res = alf_effect_update(f0, &d, &e);
+    alf_effect_get_info(f0, &info);
+    snprintf(what, sizeof what, "code %d, planned %d, bytes %.0f (the plan held %.0f)", (int)res, info.planned,
+             info.bytes, E);
+    check_true("effect update without receivers: the gathers still held are counted", !res && info.bytes >= E, what);
     alf_effect_destroy(f0);
 }
 
