@@ -91,7 +91,8 @@ static void usage(FILE *f)
           "  --screenshot FILE.png   write the window (with the overlay) after frame\n"
           "  --screenshot-after N    N (default 10), then quit\n"
           "  --record FILE           write the input as a script (format below)\n"
-          "  --verbose               print the status of each frame that refines\n"
+          "  --verbose               print the status of each frame that steps, and its times\n"
+          "                          (the step, its G-buffer, the inset, the rest of the frame)\n"
           CLI_MAX_MEMORY_HELP
           "                          (the frame and the accumulator at --res, and the plans' tables)\n"
           "Headless (no window; SDL's dummy video driver):\n"
@@ -122,7 +123,8 @@ static void usage(FILE *f)
           "          3 key '\n"
           "          5 key n\n"
           "Exit status: 0 on success, 2 on bad flags, a bad scene file, a bad script line\n"
-          "(the message names it) or a view over the memory cap, 1 when SDL or a file write fails.\n",
+          "(the message names it) or a first frame over the memory cap (a later change over it\n"
+          "is rejected like any other), 1 when SDL or a file write fails.\n",
           f);
 }
 
@@ -239,7 +241,9 @@ typedef struct view {
     long budget;                /* the budget of the last step */
     long did;                   /* samples the last step evaluated */
     double target_ms, cost_ms, over_ms; /* per sample, and the rest of a frame */
-    double frame_ms, step_ms;   /* the last frame that stepped, and its step */
+    double frame_ms, step_ms;   /* the last frame that stepped, and its step (less the inset) */
+    double inset_ms;            /* the box's inset in that step: a cost of the spot's moves, not of
+                                 * the samples, so kept out of the budget */
     long frame;
     /* The exact model (the planner's: kept table, far field, closed form or
      * direct sums), rendered whole every frame when it fits the budget;
@@ -250,12 +254,23 @@ typedef struct view {
     int no_exact;               /* --progressive: always refine */
     int exact_known, exact_fits, exact_cur, exact_nl;
     double exact_ms;            /* measured (window) or estimated (headless) */
-    double prog_ms;             /* a window's last refining step: the exact frame is kept where it
-                                 * costs no more (a loaded machine fits neither in the budget) */
+    double prog_ms;             /* a window's refining step, the cheaper of two in a row that kept the
+                                 * history: the exact frame is kept where it costs no more (a loaded
+                                 * machine fits neither in the budget) */
+    double prog_prev;           /* the last such step, 0 after a reset or an exact frame */
     int quit, shot_request;
     int verbose;                /* windowed: print each stepped frame's status */
     double max_mb;              /* --max-memory (0: half the machine's) */
-    char msg[320];
+    char msg[STATUS_LEN];
+    /* The view the last frame showed, put back when a change's plan passes
+     * the memory cap: only the planner knows the size of a plan's tables,
+     * so view_build cannot reject such a change as it does the others. */
+    struct {
+        int have, cur;
+        alf_method method;
+        scene_state ss[NBUILTIN + 1];
+        eng_scene s;
+    } shown;
 } view;
 
 static int is_3d(const eng_scene *s)
@@ -315,7 +330,7 @@ static eng_result view_memory(const view *v, eng_scene *s, eng_error *e)
 {
     double cap = cli_memory_cap(v->max_mb), need = eng_scene_bytes(s) + eng_accum_bytes(s);
     if (need > cap) {
-        snprintf(e->msg, sizeof e->msg, "%dx%d at %d wavelengths needs about %.0f MB, over the memory cap of %.0f MB%s",
+        snprintf(e->msg, sizeof e->msg, "%dx%d at %d wavelengths needs about %.4g MB, over the memory cap of %.4g MB%s",
                  s->render.w, s->render.h, s->spectrum.n, need / 1048576.0, cap / 1048576.0, cli_memory_why(v->max_mb));
         return e->code = ENG_ERR_ALLOC;
     }
@@ -759,16 +774,19 @@ static int view_exact(view *v, eng_error *e, eng_result *r)
     int same = v->exact_known && scene_same;
     if (same && !v->exact_fits) return 0;
     if (!scene_same) v->prog_ms = 0;
+    v->prog_prev = 0;
     eng_scene es = v->s;
     es.render.method = ALF_METHOD_TABLE; /* the planner's model: a table, the far field or direct sums */
     double t0 = now_ms();
     if ((*r = eng_frame_render(&es, v->f, e))) return 1;
-    double ms = v->headless ? exact_estimate_ms(v->f) : now_ms() - t0;
+    /* a window measures what the next frames of this scene pay: not the
+     * planning of the gathers they keep (a change that replans refines
+     * progressively meanwhile, where the frame does not fit), nor the
+     * inset, kept while its spot stays */
+    double ms = v->headless ? exact_estimate_ms(v->f) : now_ms() - t0 - v->f->ms_plan - v->f->ms_inset;
     v->exact_ms = ms;
     v->exact_cur = v->cur, v->exact_nl = v->s.spectrum.n;
-    /* a window's frame that planned its gathers is no measure of the next
-     * ones, which keep them: shown, and measured again next frame */
-    v->exact_known = v->headless || v->f->gathers_planned == 0;
+    v->exact_known = 1;
     /* a window keeps the exact model while a frame fits, or while it costs
      * no more than a refining step did: a frame over the budget hands the
      * scene to progressive refinement only where refining is cheaper.
@@ -798,7 +816,8 @@ static eng_result view_step(view *v, eng_error *e)
         if ((r = eng_frame_render(&v->s, v->f, e))) return r;
     }
     if (whole) {
-        v->step_ms = now_ms() - t0;
+        v->inset_ms = v->f->ms_inset;
+        v->step_ms = now_ms() - t0 - v->inset_ms;
         v->progressive = 0;
         memset(&v->st, 0, sizeof v->st);
         v->st.level = v->st.levels = 1;
@@ -819,9 +838,12 @@ static eng_result view_step(view *v, eng_error *e)
     long before = v->st.samples_done;
     long budget = v->fixed_budget >= 0 ? v->fixed_budget : v->budget;
     if ((r = eng_accum_step(v->acc, &v->s, budget, v->temporal, v->f, e))) return r;
-    /* the box's inset, an exact frame of its own kept while its scene stays */
+    /* the box's inset, an exact frame of its own kept while its scene stays:
+     * rendered whole when the spot moves, timed apart from the samples */
+    double ti = now_ms();
     if ((r = eng_frame_inset(&v->s, v->f, e))) return r;
-    v->step_ms = now_ms() - t0;
+    v->inset_ms = now_ms() - ti;
+    v->step_ms = ti - t0;
     v->progressive = 1;
     v->budget = budget;
     v->st = eng_accum_get_status(v->acc);
@@ -829,10 +851,50 @@ static eng_result view_step(view *v, eng_error *e)
     v->did = v->st.reset ? v->st.samples_done : v->st.samples_done - before;
     budget_update(v, v->did);
     if (!v->headless && !v->no_exact) {
-        /* refining costs more than the exact frame did: measure it again */
-        v->prog_ms = v->step_ms;
-        if (v->exact_known && v->step_ms >= v->exact_ms) v->exact_known = 0;
+        /* refining costs more than the exact frame did: measure it again.
+         * Judged by two steps in a row that kept the history, the cheaper:
+         * a step that reset it plans the gathers the next ones keep, and the
+         * first after it takes about twice the next ones (young 512^2: 65-107
+         * ms against 30-60), as may any one step on a loaded machine. */
+        if (!v->st.reset && v->prog_prev > 0) {
+            v->prog_ms = fmin(v->prog_prev, v->step_ms);
+            if (v->exact_known && v->prog_ms >= v->exact_ms) v->exact_known = 0;
+        }
+        v->prog_prev = v->st.reset ? 0 : v->step_ms;
     }
+    return ENG_OK;
+}
+
+/* After a plan's refusal: where its cap came from. */
+static const char *memory_tail(const view *v)
+{
+    return v->max_mb > 0 ? " (half of what --max-memory leaves after the buffers)"
+                         : " (half of what half this machine's memory leaves after the buffers; --max-memory to change it)";
+}
+
+/* A step of a changed or refining view. A plan over the memory cap (or
+ * memory running out) after the first frame rejects the changes since the
+ * last frame, as view_commit rejects a key the scene refuses: the view the
+ * last frame showed comes back, is rendered again and the overlay says
+ * why. The first frame has nothing to go back to: its refusal is the
+ * caller's (exit 2). */
+static eng_result view_update(view *v, eng_error *e)
+{
+    eng_result r = view_step(v, e);
+    if (r == ENG_ERR_ALLOC && v->shown.have) {
+        char why[STATUS_LEN];
+        snprintf(why, sizeof why, "rejected: %s%s", e->msg, memory_tail(v));
+        v->cur = v->shown.cur, v->method = v->shown.method;
+        memcpy(v->ss, v->shown.ss, sizeof v->ss);
+        v->s = v->shown.s;
+        v->dirty = v->new_accum = 1;
+        r = view_step(v, e);
+        memcpy(v->msg, why, sizeof v->msg);
+    }
+    if (r) return r;
+    v->shown.have = 1, v->shown.cur = v->cur, v->shown.method = v->method;
+    memcpy(v->shown.ss, v->ss, sizeof v->ss);
+    v->shown.s = v->s;
     return ENG_OK;
 }
 
@@ -1270,13 +1332,6 @@ static void print_status(const view *v)
     printf("\n");
 }
 
-/* After a plan's refusal: where its cap came from. */
-static const char *memory_tail(const view *v)
-{
-    return v->max_mb > 0 ? " (half of what --max-memory leaves after the buffers)"
-                         : " (half of what half this machine's memory leaves after the buffers; --max-memory to change it)";
-}
-
 static int run_headless(view *v, const options *o, const script_event *ev, int nev)
 {
     int next = 0;
@@ -1290,7 +1345,7 @@ static int run_headless(view *v, const options *o, const script_event *ev, int n
         view_events(v, ev, NULL);
         if (v->quit) break;
         v->stepped = 0;
-        if ((v->dirty || !v->st.converged) && view_step(v, &e)) {
+        if ((v->dirty || !v->st.converged) && view_update(v, &e)) {
             fprintf(stderr, "alf-view: frame %ld: %s%s\n", v->frame, e.msg, e.code == ENG_ERR_ALLOC ? memory_tail(v) : "");
             return e.code == ENG_ERR_ALLOC ? 2 : 1;
         }
@@ -1330,7 +1385,7 @@ static int run_window(view *v, const options *o, const script_event *ev, int nev
         if (v->quit) break;
         v->stepped = 0;
         if (v->dirty || !v->st.converged) {
-            if (view_step(v, &e)) {
+            if (view_update(v, &e)) {
                 fprintf(stderr, "alf-view: frame %ld: %s%s\n", v->frame, e.msg,
                         e.code == ENG_ERR_ALLOC ? memory_tail(v) : "");
                 rc = e.code == ENG_ERR_ALLOC ? 2 : 1;
@@ -1359,9 +1414,12 @@ static int run_window(view *v, const options *o, const script_event *ev, int nev
         SDL_RenderPresent(wd.ren);
         double ms = now_ms() - t0 - wait;
         if (v->stepped) {
-            v->over_ms = v->over_ms > 0 ? 0.7 * v->over_ms + 0.3 * (ms - v->step_ms) : ms - v->step_ms;
+            double rest = ms - v->step_ms - v->inset_ms; /* the inset, a one-off, stays out of the budget */
+            v->over_ms = v->over_ms > 0 ? 0.7 * v->over_ms + 0.3 * rest : rest;
             v->frame_ms = ms;
-            if (v->verbose) print_status(v), printf("     step %.1f ms, rest %.1f ms\n", v->step_ms, ms - v->step_ms);
+            if (v->verbose)
+                print_status(v), printf("     step %.1f ms (G-buffer %.1f), inset %.1f ms, rest %.1f ms\n", v->step_ms,
+                                        v->f->ms_gbuffer, v->inset_ms, rest);
         }
         if (last) break;
     }

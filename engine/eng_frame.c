@@ -198,6 +198,7 @@ static void frame_clear(eng_frame *f)
     f->gathers_reused = f->gathers_planned = 0;
     memset(&f->receivers, 0, sizeof f->receivers);
     f->has_spot = f->inset_shown = 0;
+    f->ms_plan = f->ms_inset = 0;
 }
 
 eng_result eng_frame_render(const eng_scene *s, eng_frame *f, eng_error *err)
@@ -217,7 +218,9 @@ eng_result eng_frame_render(const eng_scene *s, eng_frame *f, eng_error *err)
     alf_progress plan = {frame_planning, f};
     f->plan_fraction = 0;
     f->renderer->progress = f->progress.fn ? &plan : NULL;
+    double tp = omp_get_wtime();
     r = sh->prepare(f->renderer, s, f, err);
+    f->ms_plan = 1e3 * (omp_get_wtime() - tp);
     f->renderer->progress = NULL;
     if (r) return r;
     if (eng_shade_tiles(sh, f->renderer, s, f)) return eng_fail(err, ENG_ERR_CANCELLED, "%s: render cancelled", s->name);
@@ -230,8 +233,11 @@ eng_result eng_frame_render(const eng_scene *s, eng_frame *f, eng_error *err)
     size_t sl = strlen(f->summary);
     snprintf(f->summary + sl, sizeof f->summary - sl, "; gathers: %d kept, %d planned", f->gathers_reused,
              f->gathers_planned);
+    double ti = omp_get_wtime();
     if ((r = eng_frame_inset(s, f, err))) return r;
-    f->ms_total = 1e3 * (omp_get_wtime() - t0);
+    double t3 = omp_get_wtime();
+    f->ms_inset = 1e3 * (t3 - ti);
+    f->ms_total = 1e3 * (t3 - t0);
     return ENG_OK;
 }
 

@@ -194,6 +194,10 @@ typedef struct eng_frame {
     alf_plan plan;          /* the first wavelength's plan */
     char summary[512];      /* one line: time, samples and why, wavelengths */
     double ms_gbuffer, ms_shade, ms_total;
+    double ms_plan;         /* eng_frame_render: of ms_shade, the shader's planning (the gathers it
+                               planned afresh), which the next render of the same scene skips */
+    double ms_inset;        /* eng_frame_render: of ms_total, eng_frame_inset's (its own planning and
+                               render; little once it keeps its frame) */
     long lit;               /* pixels the occluder's light reaches */
     long filtered;          /* of them, how many the picture filters over their footprint */
     int filter_points[2];   /* most points a filtered pixel used per axis */
