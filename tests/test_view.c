@@ -3,10 +3,14 @@
  * changes the separation and the wavelength), an empty script converging to
  * alf-render's one-shot separable frame byte for byte, the real window under
  * xvfb-run showing fringes in its screenshot, --record replaying the same
- * frames, and bad flags or script lines rejected with exit 2.
+ * frames, bad flags or script lines rejected with exit 2, a key whose plan
+ * passes the memory cap rejected like any other, and a window (SDL's dummy
+ * driver) refining key changes where the exact frame does not fit, with the
+ * box's inset kept out of the sample budget.
  * Runs the programs with system() from the repository root. */
 #include "check.h"
 #include "eng.h"
+#include "eng_scene.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -370,6 +374,134 @@ static void bad_input(void)
     check_true("alf-view --help", rc == 0 && system(VIEW " --help | grep -q 'FRAME key NAME'") == 0, "exit 0, documents the script");
 }
 
+/* Line k of alf-view's stdout that starts with "frame K:" into buf, and the
+ * line after it (--verbose: the step's times) into next; 0 if none. */
+static int frame_line(const char *log, int k, char *buf, char *next, size_t n)
+{
+    char tag[32];
+    snprintf(tag, sizeof tag, "frame %04d:", k);
+    FILE *f = fopen(log, "r");
+    int found = 0;
+    while (f && !found && fgets(buf, (int)n, f))
+        if (!strncmp(buf, tag, strlen(tag))) found = 1;
+    if (found && next && !fgets(next, (int)n, f)) next[0] = 0;
+    if (f) fclose(f);
+    return found;
+}
+
+/* The number after the first `key` in line, NAN if none. */
+static double number_after(const char *line, const char *key)
+{
+    const char *p = strstr(line, key);
+    return p ? strtod(p + strlen(key), NULL) : NAN;
+}
+
+/* Keys that change the separation until its table passes a 1.4 MB cap: the
+ * refused key leaves the view as it was (the previous frame's pixels, its
+ * separation) and says why; the run goes on to exit 0. */
+static void memory_refusal(void)
+{
+    FILE *f = fopen(OUT "/sep.txt", "w");
+    if (f) fputs("1 key '\n2 key '\n3 key '\n4 key '\n5 key '\n6 key '\n", f), fclose(f);
+    int rc = run("rm -rf " OUT "/m && " VIEW " young --res 64x64 --headless --frames 8 --max-memory 1.4 --script " OUT
+                 "/sep.txt --dump-dir " OUT "/m > " OUT "/m.log",
+                 OUT "/m_err.txt");
+    char line[4096], prev[4096], what[256];
+    int k = 1;
+    while (k < 8 && frame_line(OUT "/m.log", k, line, NULL, sizeof line) && !strstr(line, "rejected:")) k++;
+    int refused = k < 8 && strstr(line, "over the memory cap") != NULL;
+    snprintf(what, sizeof what, "exit %d, first refusal at frame %d of 1-7", rc, refused ? k : -1);
+    check_true("a key over the memory cap: rejected, the run goes on (exit 0)", rc == 0 && refused, what);
+    if (!refused) return;
+    frame_line(OUT "/m.log", k - 1, prev, NULL, sizeof prev);
+    double d0 = number_after(prev, "sep "), d1 = number_after(line, "sep ");
+    eng_image *a = dump(OUT "/m", k - 1), *b = dump(OUT "/m", k);
+    int same = a && b && a->w == b->w && a->h == b->h && !memcmp(a->pixels, b->pixels, (size_t)a->stride * a->h);
+    snprintf(what, sizeof what, "sep %.4g mm before, %.4g mm after; frames %d and %d %s", d0, d1, k - 1, k,
+             same ? "identical" : "differ");
+    check_true("the refused key: the view and its pixels stay as they were", same && d0 == d1 && d0 > 0, what);
+    eng_image_destroy(a);
+    eng_image_destroy(b);
+}
+
+/* The buffers' refusal gives its numbers to 4 digits: 1.088 MB against a
+ * cap of 1, not "1 MB, over the memory cap of 1 MB". */
+static void memory_digits(void)
+{
+    char what[256];
+    int rc = run(VIEW " young --res 64x64 --headless --frames 1 --max-memory 1", OUT "/m_err.txt");
+    char *msg = check_slurp(OUT "/m_err.txt", NULL);
+    eng_scene_overrides ov;
+    eng_scene_overrides_init(&ov);
+    eng_scene sc;
+    eng_error e;
+    double want = NAN, need = msg ? number_after(msg, "needs about ") : NAN, cap = msg ? number_after(msg, "cap of ") : NAN;
+    if (!eng_scene_builtin("young", &ov, &sc, &e)) {
+        sc.render.w = sc.render.h = 64;
+        want = (eng_scene_bytes(&sc) + eng_accum_bytes(&sc)) / 1048576.0;
+    }
+    snprintf(what, sizeof what, "exit %d: needs %.6g MB (the engine's estimate %.6g), cap %.6g MB", rc, need, want, cap);
+    check_true("the buffers' refusal: exit 2, its numbers to 4 digits", rc == 2 && fabs(need / want - 1) < 5e-4 &&
+               cap == 1.0 && need > cap, what);
+    free(msg);
+}
+
+/* A window (SDL's dummy driver) on young 512x512 with a 1 ms budget, which
+ * neither the exact frame nor a refining step fits: the first frame is the
+ * exact one, judged without its planning (less than the step that made it),
+ * and the key after it refines progressively. Later keys may keep the exact
+ * frame only where a refining step was measured to cost as much. */
+static void window_refines(void)
+{
+    FILE *f = fopen(OUT "/sep5.txt", "w");
+    if (f) fputs("3 key '\n6 key '\n9 key '\n12 key '\n15 key '\n", f), fclose(f);
+    int rc = run("SDL_VIDEODRIVER=dummy " VIEW " young --res 512x512 --budget-ms 1 --verbose --frames 18 --script " OUT
+                 "/sep5.txt > " OUT "/wr.log",
+                 OUT "/wr_err.txt");
+    char line[4096], next[4096], what[256];
+    int have = frame_line(OUT "/wr.log", 0, line, next, sizeof line);
+    double ex = number_after(line, "the exact frame, "), step = number_after(next, "step ");
+    snprintf(what, sizeof what, "exit %d; frame 0: exact %.1f ms measured, its step %.1f ms", rc, ex, step);
+    check_true("window, 1 ms budget: frame 0 exact, judged without its planning", rc == 0 && have &&
+               strstr(line, "EXACT") && strstr(line, "changes refine progressively") && ex > 1 && ex < step, what);
+    int refined = 0, justified = 1;
+    for (int k = 3; k <= 15; k += 3) {
+        if (!frame_line(OUT "/wr.log", k, line, NULL, sizeof line)) justified = 0;
+        else if (strstr(line, "refining") && strstr(line, "progressive: the exact frame takes")) refined++;
+        else if (k == 3 || !strstr(line, "but <= a refining step's") ||
+                 !(number_after(line, "the exact frame every frame, ") <= number_after(line, "a refining step's ")))
+            justified = 0;
+    }
+    snprintf(what, sizeof what, "%d of 5 keys refined; the first refined, any exact one after a step as slow: %s", refined,
+             justified ? "yes" : "no");
+    check_true("window, 1 ms budget: key changes refine progressively", justified && refined >= 1, what);
+}
+
+/* The box refining in a window: its first step renders the inset, timed
+ * apart, and the next budget follows budget_update's rule from the step
+ * without it (the G-buffer a fixed cost, the rest per sample done). */
+static void inset_budget(void)
+{
+    int rc = run("SDL_VIDEODRIVER=dummy " VIEW " box --progressive --verbose --budget-ms 100 --frames 1 > " OUT "/ib.log",
+                 OUT "/ib_err.txt");
+    char line[4096], next[4096], what[320];
+    int have = frame_line(OUT "/ib.log", 0, line, next, sizeof line);
+    double target = number_after(line, "target "), budget = number_after(line, "budget "), did = number_after(line, "did ");
+    const char *sp = strstr(line, "  samples ");
+    double total = sp && strchr(sp, '/') ? strtod(strchr(sp, '/') + 1, NULL) : NAN;
+    double step = number_after(next, "step "), gb = number_after(next, "G-buffer "), inset = number_after(next, "inset ");
+    double g = gb > 0 && gb < step ? gb : 0, want[2];
+    for (int i = 0; i < 2; i++) {
+        double per = (step + (i ? inset : 0) - g) / did, w = (target - g) / per;
+        w = fmin(w, fmin(2 * did, total));
+        want[i] = w < 1 ? 1 : floor(w);
+    }
+    snprintf(what, sizeof what, "exit %d: step %.1f ms (G-buffer %.1f), inset %.1f ms, did %.0f: budget %.0f; the rule "
+             "gives %.0f without the inset, %.0f with it", rc, step, gb, inset, did, budget, want[0], want[1]);
+    check_true("box refining: the inset's time stays out of the budget", rc == 0 && have && inset > 0 && budget > 1 &&
+               fabs(budget - want[0]) <= 1, what);
+}
+
 static void animated(void)
 {
     /* wavy moves every frame: fixed samples and dt = 1/30 s make the dumps
@@ -405,6 +537,10 @@ int main(int argc, char **argv)
     converges();
     window();
     bad_input();
+    memory_refusal();
+    memory_digits();
+    window_refines();
+    inset_budget();
     animated();
     return check_summary("test_view");
 }
