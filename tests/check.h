@@ -8,6 +8,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
 
 static int check_ok_count, check_fail_count;
 
@@ -75,6 +77,23 @@ static inline char *check_slurp(const char *path, long *len)
     b[n] = 0;
     if (len) *len = n;
     return b;
+}
+
+/* Whether a file exists. */
+static inline int check_exists(const char *path)
+{
+    struct stat st;
+    return stat(path, &st) == 0;
+}
+
+/* Runs DIR/PROG ARGS through the shell, stdout dropped and stderr into
+ * err_path: its exit status, or -1 when it did not exit. */
+static inline int check_run(const char *dir, const char *prog, const char *args, const char *err_path)
+{
+    char full[2048];
+    snprintf(full, sizeof full, "%s/%s %s >/dev/null 2>%s", dir, prog, args, err_path);
+    int st = system(full);
+    return st != -1 && WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
 
 static inline int check_summary(const char *prog)

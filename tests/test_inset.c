@@ -409,19 +409,9 @@ static void lines(void)
 
 static char bin[512];
 
-static int run(const char *args)
-{
-    char full[1024];
-    snprintf(full, sizeof full, "%s/alf-render %s >/dev/null 2>build/test_inset_err.txt", bin, args);
-    int st = system(full);
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-}
+static int run(const char *args) { return check_run(bin, "alf-render", args, "build/test_inset_err.txt"); }
 
-static int exists(const char *p)
-{
-    struct stat st;
-    return stat(p, &st) == 0;
-}
+static int exists(const char *p) { return check_exists(p); }
 
 static void cli(void)
 {
