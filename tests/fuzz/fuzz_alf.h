@@ -195,12 +195,14 @@ static inline double table_work(const alf_tx_desc *td, double lambda, double Xlo
 /* What plan_work cannot see (a forced far field's table over a lens's
  * nodes, 4M nodes times the forced samples: 1.9 s under ASan) the library's
  * own estimate does: every create and plan gets this hook, which cancels
- * once the estimate passes FUZZ_ETA_MAX seconds. A cancelled call is a
+ * once the estimate passes FUZZ_ETA_MAX seconds (0.05: replaying a corpus
+ * of 1439 inputs took 6.6 s against 25.6 s at 0.5, with 1256 edges against
+ * 1265). A cancelled call is a
  * property of its own (ALF_ERR_CANCELLED with a message, nothing made).
  * The estimate is timed, so an input near the bound may plan in one run
  * and be cancelled in another; either outcome is checked. */
 #ifndef FUZZ_ETA_MAX
-#define FUZZ_ETA_MAX 0.5
+#define FUZZ_ETA_MAX 0.05
 #endif
 static inline int fuzz_eta_cap(void *user, double fraction, double eta_s, const char *stage)
 {
