@@ -214,12 +214,15 @@ static inline int fuzz_eta_cap(void *user, double fraction, double eta_s, const 
 
 /* What the input's last byte sets beside its fields (so that the fields'
  * decoding is that of the corpus before): the ETA hook with its own flag,
- * and half the time a memory cap from 4 KiB to 128 MiB (2^(12+k)), which
- * reaches the planner's refusals and their clean-up under ASan. */
+ * half the time a memory cap from 4 KiB to 128 MiB (2^(12+k)), which
+ * reaches the planner's refusals and their clean-up under ASan, and a
+ * quarter of the time the exact-ray model (issue 12: brute only, distributed
+ * parts only; anything else must be refused with a message). */
 typedef struct fuzz_caps {
     alf_progress hook;
     int fired;
     double max_bytes; /* 0: the default */
+    alf_model model;  /* a quarter of the inputs: exact rays (gather only) */
 } fuzz_caps;
 
 static inline void fuzz_caps_init(fuzz_caps *l, const uint8_t *data, size_t size)
@@ -228,12 +231,14 @@ static inline void fuzz_caps_init(fuzz_caps *l, const uint8_t *data, size_t size
     l->fired = 0;
     l->hook = (alf_progress){fuzz_eta_cap, &l->fired};
     l->max_bytes = v & 1 ? ldexp(1.0, 12 + (int)((v >> 1) % 16)) : 0.0;
+    l->model = ((v >> 5) & 3) == 3 ? ALF_MODEL_EXACT : ALF_MODEL_PARAXIAL;
 }
 
 
 /* A brute gather's term (one sample pair of the two axes) costs about five
  * of a separable axis's (measured: 2e6 a second against 1e7). */
 #define FUZZ_BRUTE_TERM 5.0
+#define FUZZ_EXACT_TERM 8.0
 
 static inline void vec(fuzz_bytes *b, double v[3], double a, double bb, double c, double spread)
 {

@@ -138,6 +138,7 @@ int fuzz_gather(const uint8_t *data, size_t size)
     fuzz_caps_init(&lim, data, size);
     d.progress = &lim.hook;
     d.max_bytes = lim.max_bytes;
+    d.model = lim.model;
     alf_gather *g = (alf_gather *)&d;  /* must be overwritten */
     alf_result r = bad ? ALF_OK : alf_gather_create(&d, &g, &e);
     if (bad) {
@@ -158,7 +159,10 @@ int fuzz_gather(const uint8_t *data, size_t size)
         /* with point terms (pinholes), which cost as much as samples */
         double cx = (p->x.samples + p->x.points) * (d.tx ? 1 : eval_cost(&d.occ.x));
         double cy = (p->y.samples + p->y.points) * (d.ty ? 1 : eval_cost(&d.occ.y));
-        double cost = 4 * (d.method == ALF_METHOD_BRUTE ? FUZZ_BRUTE_TERM * cx * cy : cx + cy);
+        /* an exact pair term: direction cosines, r^4 and T's theta-derivatives
+         * by central differences, about FUZZ_EXACT_TERM brute terms */
+        double cost = 4 * (d.method == ALF_METHOD_BRUTE ? FUZZ_BRUTE_TERM * cx * cy : cx + cy) *
+                      (d.model == ALF_MODEL_EXACT ? FUZZ_EXACT_TERM : 1.0);
         if (p->x.table_n > 0 && p->y.table_n > 0) cost = 1;
         int npts = cost > FUZZ_EVAL_MAX ? 0 : 8 * cost > FUZZ_EVAL_MAX ? 1 : 8;
         for (int i = 0; i < npts && !bad; i++) {
