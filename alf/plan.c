@@ -227,18 +227,30 @@ static double probe_error(const axis *a, const alf_interval *iv, int niv, const 
 /* The largest |Ix| (distributed part, without 1/lambda) over the probe
  * receivers by the axis's own samples: the peak the rule's bound is
  * relative to. */
-static double probe_peak(const axis *a, double Xlo, double Xhi, double Zlo, double Zhi)
+static double probe_peak(const axis *a, double Xlo, double Xhi, double Zlo, double Zhi, plan_run *run, int k)
 {
     double peak = 0.0, zs[PROBE_Z] = {Zlo, 0.5 * (Zlo + Zhi), Zhi};
-    for (int kz = 0; kz < (Zhi > Zlo ? PROBE_Z : 1); kz++) {
+    int nz = Zhi > Zlo ? PROBE_Z : 1;
+    /* announced before it runs, reported as it goes and stopped when the
+     * hook says so: with millions of samples it takes minutes (fuzz_effect:
+     * a sinusoidal grating seen 45 degrees off, 5 min with no report) */
+    run->probe_left[k] = (double)nz * PROBE_X * a->n;
+    alf__plan_expect(run);
+    for (int kz = 0; kz < nz; kz++) {
         double uz = 1.0 / zs[kz];
         for (int kx = 0; kx < PROBE_X; kx++) {
             double X = Xlo + (Xhi - Xlo) * kx / (double)(PROBE_X - 1), s = 0.0;
-            for (int i = 0; i < a->n; i++)
-                s += alf_transformer_eval(a->t, a->x[i], (X - a->x[i]) * uz - theta1(a, a->x[i])) * a->w[i];
+            for (int i0 = 0; i0 < a->n; i0 += ALF__POLL_EVALS) {
+                int i1 = a->n - i0 > ALF__POLL_EVALS ? i0 + ALF__POLL_EVALS : a->n;
+                for (int i = i0; i < i1; i++)
+                    s += alf_transformer_eval(a->t, a->x[i], (X - a->x[i]) * uz - theta1(a, a->x[i])) * a->w[i];
+                run->probe_left[k] -= i1 - i0;
+                if (alf__prog_add(&run->pr, (i1 - i0) * run->eval_s[k] / run->cores1)) return NAN;
+            }
             peak = fmax(peak, fabs(s * uz));
         }
     }
+    run->probe_left[k] = 0.0;
     return peak;
 }
 
@@ -300,7 +312,13 @@ static int plan_gauss(const alf_gather *g, axis *a, alf_axis_plan *p, const alf_
             res = -(int)alf__fail(err, ALF_ERR_ALLOC, "gather: out of memory for %ld samples", rule.nodes);
             break;
         }
-        lower = probe_peak(a, Xlo, Xhi, Zlo, Zhi) - rule.bound / Zlo;
+        double pk = probe_peak(a, Xlo, Xhi, Zlo, Zhi, run, k);
+        if (isnan(pk) && run->pr.cancelled) {
+            res = -(int)alf__fail(err, ALF_ERR_CANCELLED, "gather: cancelled by the progress hook while probing "
+                                  "the Gauss rule's peak");
+            break;
+        }
+        lower = pk - rule.bound / Zlo;
         double need = goal * lower * Zlo;
         if (lower > 0.0 && rule.bound <= need) break;
         double nb = lower > 0.0 ? need : 1e-3 * rule.bound;

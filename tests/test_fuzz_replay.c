@@ -22,6 +22,14 @@ static const struct {
     {"gather", fuzz_gather},         {"effect", fuzz_effect},
 };
 
+/* A hang, as libFuzzer's -timeout names one: no input of the corpus takes
+ * over a second here (the slowest 0.54 s on the loaded 2-core machine;
+ * the library harnesses cancel at an estimate of 0.05 s), and a finding kept
+ * for a hang took minutes (regress/effect/gauss-probe-peak-sin-grating-45deg:
+ * over 5 min before the Gauss rule's peak probe reported and cancelled).
+ * Generous, so that a sanitised or loaded run does not trip it. */
+#define HANG_MS 60000.0
+
 static int by_name(const void *a, const void *b) { return strcmp(*(char *const *)a, *(char *const *)b); }
 
 /* Replays every file of dir through fn; returns how many there were. */
@@ -57,11 +65,12 @@ static int replay(const char *dir, const char *name, int (*fn)(const uint8_t *, 
         clock_gettime(CLOCK_MONOTONIC, &t0);
         int bad = ok ? fn(buf ? buf : (const uint8_t *)"", len) : 1;
         clock_gettime(CLOCK_MONOTONIC, &t1);
-        char what[64];
-        snprintf(what, sizeof what, "%s, %.0f ms", ok ? (bad ? "a property broke (above)" : "ok") : "unreadable",
-                 1e3 * (double)(t1.tv_sec - t0.tv_sec) + 1e-6 * (double)(t1.tv_nsec - t0.tv_nsec));
+        char what[96];
+        double ms = 1e3 * (double)(t1.tv_sec - t0.tv_sec) + 1e-6 * (double)(t1.tv_nsec - t0.tv_nsec);
+        snprintf(what, sizeof what, "%s, %.0f ms", ok ? (bad ? "a property broke (above)" : ms > HANG_MS ? "HUNG" : "ok")
+                                                 : "unreadable", ms);
         snprintf(label, sizeof label, "%s: %s", name, path + strlen("tests/fuzz/"));
-        check_true(label, ok && !bad, what);
+        check_true(label, ok && !bad && ms <= HANG_MS, what);
         free(buf);
         free(names[i]);
     }
