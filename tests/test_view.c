@@ -521,6 +521,39 @@ static void animated(void)
     check_true("wavy animates in headless mode", moved > 0.5 && isfinite(moved), what);
 }
 
+/* Key c frames the lit spot (issue 14, item 3): after it, the box's
+ * near-zone square fills the view, centred - the pixels above half the
+ * frame's peak cover 15 to 60 % of it (21 % at level 2 of 4; the room
+ * without the key: 87 %, its walls bright) and their centroid is near the
+ * middle - and the status line says so. */
+static void frame_spot(void)
+{
+    FILE *f = fopen(OUT "/c.txt", "w");
+    if (f) fputs("1 key c\n", f), fclose(f);
+    int rc = run("rm -rf " OUT "/c && " VIEW " box --res 64x64 --headless --frames 3 --script " OUT "/c.txt --dump-dir "
+                 OUT "/c > " OUT "/c.log",
+                 NULL);
+    eng_image *img = rc == 0 ? dump(OUT "/c", 2) : NULL;
+    double frac = 0, off = 1;
+    if (img) {
+        int peak = 0;
+        for (int j = 0; j < img->h; j++)
+            for (int i = 0; i < img->w; i++) peak = fmax(peak, img->pixels[(size_t)j * img->stride + 3 * i + 1]);
+        double n = 0, cx = 0, cy = 0;
+        for (int j = 0; j < img->h; j++)
+            for (int i = 0; i < img->w; i++)
+                if (2 * img->pixels[(size_t)j * img->stride + 3 * i + 1] > peak) n++, cx += i + 0.5, cy += j + 0.5;
+        frac = n / (img->w * img->h);
+        if (n > 0) off = hypot(cx / n - 0.5 * img->w, cy / n - 0.5 * img->h) / img->w;
+    }
+    char what[200];
+    snprintf(what, sizeof what, "exit %d; above half the peak: %.0f %% of the frame, centroid %.3f of the width off "
+             "centre", rc, 100 * frac, off);
+    check_true("key c frames the lit spot: it fills the view, centred",
+               img && frac > 0.15 && frac < 0.6 && off < 0.1 && file_has(OUT "/c.log", "framed the lit spot"), what);
+    eng_image_destroy(img);
+}
+
 int main(int argc, char **argv)
 {
     (void)argc;
@@ -541,6 +574,7 @@ int main(int argc, char **argv)
     memory_digits();
     window_refines();
     inset_budget();
+    frame_spot();
     animated();
     return check_summary("test_view");
 }
