@@ -71,8 +71,9 @@ static void line_fill(double *v, const eng_gbuffer *gb, const eng_surface *sf, i
     for (int l = 0; l < nl; l++) {
         double *w = v + LINE_VALUES + LINE_PER * l;
         int n;
-        w[LINE_POINT] = alf_gather_axis(alf_effect_get_gather(sf->fx, l), axis, loc[axis], loc[2]);
         w[LINE_MEAN] = alf_effect_footprint_axis(sf->fx, l, axis, loc, half[axis], &n, &w[LINE_FRINGE]);
+        /* one point: the mean is that gather (the same call), not done twice */
+        w[LINE_POINT] = n <= 1 ? w[LINE_MEAN] : alf_gather_axis(alf_effect_get_gather(sf->fx, l), axis, loc[axis], loc[2]);
         w[LINE_N] = n;
     }
 }

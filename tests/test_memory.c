@@ -441,6 +441,20 @@ static void program_runs(const char *name, const char *cmd, const char *file)
     check_true(name, rc == 0 && (!file || file_size(file) > 0), what);
 }
 
+/* PROG ARGS REFUSED is refused (program_refusal) and PROG ARGS OK runs
+ * (program_runs): the cap is what refused. */
+static void refused_then_runs(const char *name, const char *prog, const char *args, const char *refused,
+                              const char *ok, const char *file)
+{
+    char cmd[1024], label[256];
+    snprintf(cmd, sizeof cmd, "%s/%s %s %s", bin, prog, args, refused);
+    snprintf(label, sizeof label, "%s: exit 2, stdout empty", name);
+    program_refusal(label, cmd, file);
+    snprintf(cmd, sizeof cmd, "%s/%s %s %s", bin, prog, args, ok);
+    snprintf(label, sizeof label, "%s: without it (%s) exit 0", name, *ok ? ok : "no cap");
+    program_runs(label, cmd, file);
+}
+
 static void programs(void)
 {
     char cmd[1024];
@@ -449,26 +463,19 @@ static void programs(void)
     if (f) fclose(f);
     /* a 5 mm square 10 mm before the points: 2e5 Gauss samples an axis, 3 MB each */
     const char *probe = "--aperture rect --width 5 --wavelength 500 < " DIR "/points.txt";
-    snprintf(cmd, sizeof cmd, "%s/alf-probe %s --max-memory 1", bin, probe);
-    program_refusal("alf-probe --max-memory 1: exit 2, stdout empty", cmd, NULL);
-    snprintf(cmd, sizeof cmd, "%s/alf-probe %s", bin, probe);
-    program_runs("alf-probe without the cap: exit 0", cmd, NULL);
+    refused_then_runs("alf-probe --max-memory 1", "alf-probe", probe, "--max-memory 1", "", NULL);
     /* 300000 points: the array that holds them (doubling, both copies while
      * it moves) is refused before stdin is read into it */
     f = fopen(DIR "/many.txt", "w");
     for (int i = 0; f && i < 300000; i++) fputs("0 0 10\n", f);
     if (f) fclose(f);
     const char *many = "--aperture rect --width 0.5 --wavelength 500 < " DIR "/many.txt";
-    snprintf(cmd, sizeof cmd, "%s/alf-probe %s --max-memory 5", bin, many);
-    program_refusal("alf-probe: 300000 points over --max-memory 5 refused while reading", cmd, NULL);
-    snprintf(cmd, sizeof cmd, "%s/alf-probe %s --max-memory 50", bin, many);
-    program_runs("alf-probe: the same points under --max-memory 50: exit 0", cmd, NULL);
+    refused_then_runs("alf-probe: 300000 points over --max-memory 5 refused while reading", "alf-probe", many,
+                      "--max-memory 5", "--max-memory 50", NULL);
     /* the fabric's gathers at 8 wavelengths: 0.9 MB each, the frame 1 MB */
     const char *fabric = "fabric --res 64x64 --white --wavelengths 8";
-    snprintf(cmd, sizeof cmd, "%s/alf-render %s --quiet --max-memory 3 -o " DIR "/fabric.png", bin, fabric);
-    program_refusal("alf-render --max-memory 3: the gathers refused, exit 2", cmd, DIR "/fabric.png");
-    snprintf(cmd, sizeof cmd, "%s/alf-render %s --quiet -o " DIR "/fabric.png", bin, fabric);
-    program_runs("alf-render without the cap: exit 0, the PNG", cmd, DIR "/fabric.png");
+    refused_then_runs("alf-render --max-memory 3: the gathers refused", "alf-render", fabric,
+                      "--quiet --max-memory 3 -o " DIR "/fabric.png", "--quiet -o " DIR "/fabric.png", DIR "/fabric.png");
     snprintf(cmd, sizeof cmd, "%s/alf-view %s --headless --frames 2 --dump-dir " DIR " --max-memory 6", bin, fabric);
     program_refusal("alf-view --headless --max-memory 6: the plan refused", cmd, DIR "/frame0000.png");
     snprintf(cmd, sizeof cmd, "%s/alf-view young --res 2048x2048 --headless --frames 2 --dump-dir " DIR
