@@ -6,7 +6,10 @@
  * Time is bounded where the flags allow what no fuzzer can wait for: --res
  * 8x8 goes first (FUZZ_RES; default 256x256) and a larger --res is lowered
  * to it; --frames and --screenshot-after above 3 become 3, --budget-samples
- * above 1000 becomes 1000, an f-number below 5.6 5.6; a window run with neither --frames nor
+ * above 1000 becomes 1000, an f-number below 5.6 5.6, --scale above 4
+ * (up to the 16 it accepts) becomes 4 and --scale 1 goes first (the default, 512 / max(W, H), makes
+ * an 8x8 frame a 512x512 window, whose screenshot's PNG encoding was a
+ * third of the time); a window run with neither --frames nor
  * --screenshot (it would run until q) gets --frames 3 in front; built-in
  * scenes get --wavelengths 3 unless the input fixes the count (white
  * light's colour test costs a second or more at every change).
@@ -32,6 +35,8 @@ static void cap_value(const char *f, char *v)
         snprintf(v, FUZZ_MAX_ARG, "3");
     } else if (!strcmp(f, "--budget-samples") && number && x > 1000) {
         snprintf(v, FUZZ_MAX_ARG, "1000");
+    } else if (!strcmp(f, "--scale") && number && x > 4 && x <= 16 && x == floor(x)) {
+        snprintf(v, FUZZ_MAX_ARG, "4");
     } else {
         fuzz_cap_override(f, v);
     }
@@ -68,6 +73,8 @@ int fuzz_view_cli(const uint8_t *data, size_t size)
     if ((!scene || !cli_ends_with(scene, ".json")) && !fuzz_argv_find(&a, "--wavelengths"))
         fuzz_argv_insert(&a, 1, "--wavelengths"), fuzz_argv_insert(&a, 2, "3");
     if (!headless && !frames && !shot) fuzz_argv_insert(&a, 1, "--frames"), fuzz_argv_insert(&a, 2, "3");
+    fuzz_argv_insert(&a, 1, "--scale");
+    fuzz_argv_insert(&a, 2, "1");
     fuzz_argv_insert(&a, 1, "--res");
     fuzz_argv_insert(&a, 2, FUZZ_RES_ARG);
     setenv("SDL_VIDEODRIVER", "dummy", 1);
