@@ -71,7 +71,9 @@ typedef struct fuzz_argv {
 void fuzz_split_argv(const uint8_t *data, size_t size, const char *prog, fuzz_argv *a);
 /* Lowers the cost of a scene override both programs take (demos/cli.c),
  * in place: an f-number below 5.6 (the lens scene's default) becomes 5.6,
- * as the lens's pupil is f / N wide and at f/1 its chirp planned for 11 s. */
+ * as the lens's pupil is f / N wide and at f/1 its chirp planned for 11 s;
+ * a --width past 5 mm becomes 5 (samples grow with its square: the box at
+ * 60 mm planned 65 s at 8x8). */
 void fuzz_cap_override(const char *flag, char *value);
 /* Inserts `arg` at position `at` (1: right after the program name). */
 void fuzz_argv_insert(fuzz_argv *a, int at, const char *arg);

@@ -143,6 +143,11 @@ void fuzz_cap_override(const char *flag, char *value)
      * keeps its text */
     if (!strcmp(flag, "--fnumber") && end != value && !*end && x >= 0.5 && x < 5.6)
         snprintf(value, FUZZ_MAX_ARG, "5.6");
+    /* an aperture's width costs its square in samples: the box at 60 mm
+     * asks 6.3M an axis and ran 65 s at 8x8 (a timeout of the 22 Dec run);
+     * valid widths (up to the flag's 1000 mm) past 5 mm become 5 (0.25 s) */
+    if (!strcmp(flag, "--width") && end != value && !*end && x > 5.0 && x <= 1e3)
+        snprintf(value, FUZZ_MAX_ARG, "5");
 }
 
 void fuzz_argv_insert(fuzz_argv *a, int at, const char *arg)

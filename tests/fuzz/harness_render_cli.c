@@ -8,7 +8,8 @@
  * Time is bounded by values the flags allow but no fuzzer can wait for: the
  * harness puts --res 8x8 first (FUZZ_RES; the default is 512x512) and
  * lowers what the input asks beyond 8x8 pixels, 3 frames, 256 samples or 5
- * levels, a tolerance below 1e-6 and an f-number below 5.6; a scene file
+ * levels, a tolerance below 1e-6, an f-number below 5.6 and a width past
+ * 5 mm; a scene file
  * asking more gets the same caps as flags put before it. White light in a
  * built-in scene gets --wavelengths 3 in front unless the input fixes the
  * count: the planner's colour test (alf_spectrum_choose) costs a second or

@@ -6,7 +6,8 @@
  * Time is bounded where the flags allow what no fuzzer can wait for: --res
  * 8x8 goes first (FUZZ_RES; default 256x256) and a larger --res is lowered
  * to it; --frames and --screenshot-after above 3 become 3, --budget-samples
- * above 1000 becomes 1000, an f-number below 5.6 5.6, --scale above 4
+ * above 1000 becomes 1000, an f-number below 5.6 5.6, a --width past 5 mm
+ * 5, --scale above 4
  * (up to the 16 it accepts) becomes 4 and --scale 1 goes first (the default, 512 / max(W, H), makes
  * an 8x8 frame a 512x512 window, whose screenshot's PNG encoding was a
  * third of the time); a window run with neither --frames nor
