@@ -307,9 +307,26 @@ int alf_method_parse(const char *s);
  * a receiver, no tables, no far field) over distributed parts (no open axis,
  * no pinholes): the planner's exact separable path is still to come
  * (issue 12). */
-typedef enum alf_model { ALF_MODEL_PARAXIAL = 0, ALF_MODEL_EXACT } alf_model;
-/* "paraxial", "exact"; "?" out of range. Thread-safe. */
+typedef enum alf_model { ALF_MODEL_PARAXIAL = 0, ALF_MODEL_EXACT, ALF_MODEL_AUTO } alf_model;
+/* AUTO: the planner chooses. It samples to half of tol, and keeps the
+ * paraxial model where its bound against Rayleigh-Sommerfeld
+ * (alf_plan.paraxial_error) is within the other half; else it takes EXACT
+ * (as the brute method, whatever desc.method asks) where EXACT applies (no
+ * open axis, no pinholes) and its O(M_x M_y) sum over desc.receiver_count
+ * receivers stays under ~5e7 sample evaluations (alf_plan.auto_exact_work,
+ * ~35 s), and otherwise stays paraxial with the flag set.
+ * alf_plan.model is the model chosen, alf_plan.model_requested AUTO, and
+ * the reason says which and why. */
+/* "paraxial", "exact", "auto"; "?" out of range. Thread-safe. */
 const char *alf_model_name(alf_model m);
+/* A bound relative to peak at or past this says nothing (the error could
+ * reach the peak itself): alf_plan.paraxial_error takes it where the
+ * derived bound is 1 or more of the paraxial peak. */
+#define ALF_NO_BOUND 1e6
+/* An error bound relative to peak as people read it: "%.2g of peak", or
+ * "none (the error could reach the peak)" at ALF_NO_BOUND and past it.
+ * Writes at most n bytes into buf (n >= 1) and returns buf. Thread-safe. */
+char *alf_bound_text(double bound, char *buf, size_t n);
 
 typedef struct alf_occluder {
     double origin[3];
@@ -488,9 +505,16 @@ typedef struct alf_plan {
     long receiver_count;    /* desc.receiver_count (0: unknown), what table costs were weighed against */
     double max_angle;       /* rad, largest receiver angle from the occluder's axis */
     double paraxial_limit;  /* rad, angle beyond which the paraxial model errs more than max(tol, 1e-3) */
-    double paraxial_error;  /* the model's estimate of the paraxial error over the receivers, /peak */
+    double paraxial_error;  /* bound on the paraxial model's error against Rayleigh-Sommerfeld over the
+                               receivers, /peak: derived from the integrands (paraxial_derived 1: slits,
+                               rects and binary gratings, any source), else the angle model's estimate */
+    int paraxial_derived;   /* 1: paraxial_error is the derived bound (alf/paraxial.c) */
     int beyond_paraxial;    /* paraxial_error > max(tol, 1e-3) */
-    alf_model model;        /* desc.model */
+    alf_model model;        /* the model the gather runs: desc.model, AUTO resolved (never AUTO) */
+    alf_model model_requested; /* desc.model as given (may be AUTO) */
+    double auto_paraxial_tol; /* AUTO: the share of tol the paraxial bound had to meet (0 otherwise) */
+    double auto_exact_work;   /* AUTO: the exact model's brute sum, sample evaluations over all receivers
+                                 (desc.receiver_count, 1 where 0); past the cap (~35 s) paraxial stays */
     double exact_bound;     /* EXACT: bound on the phase (rad) of the O(s^3) term of the path difference,
                                k s^3 |d3r/ds3| / 24 over the occluder's pairs and the receivers, which the
                                model corrects to first order: what it drops is about its square over 2, and

@@ -51,10 +51,19 @@ alf_result alf__coord(alf_error *err, const char *what, double v)
     return ALF_OK;
 }
 
+char *alf_bound_text(double bound, char *buf, size_t n)
+{
+    if (!buf || n == 0) return buf;
+    if (bound >= ALF_NO_BOUND) snprintf(buf, n, "none (the error could reach the peak)");
+    else snprintf(buf, n, "%.2g of peak", bound);
+    return buf;
+}
+
 const char *alf_model_name(alf_model m)
 {
     switch (m) {
     case ALF_MODEL_PARAXIAL: return "paraxial";
+    case ALF_MODEL_AUTO: return "auto";
     case ALF_MODEL_EXACT: return "exact";
     }
     return "?";

@@ -218,6 +218,14 @@ static double brute_exact(const alf_gather *g, double X, double Y, double Z)
             t_derivs(ax->t, x, -u[0] - a1, h, tx);
             t_derivs(ay->t, y, -u[1] - b1, h, ty);
             double hxx = (4.0 * u[0] * u[0] - 2.0) / r2, hxy = 4.0 * u[0] * u[1] / r2, hyy = (4.0 * u[1] * u[1] - 2.0) / r2;
+            if (point) {
+                /* the incident amplitude rho0/rho varies too: the Hessian of
+                 * ln(1/rho), (2 us_i us_j - d_ij)/rho^2 (left out before, it
+                 * left 1.2e-5 of peak behind a point source 8.9 mm away at
+                 * 23 degrees: tests/test_auto.c) */
+                double sy = y - ys, rho2 = sx2 + sy * sy + zs2, us0 = sx / sqrt(rho2), us1 = sy / sqrt(rho2);
+                hxx += (2.0 * us0 * us0 - 1.0) / rho2, hxy += 2.0 * us0 * us1 / rho2, hyy += (2.0 * us1 * us1 - 1.0) / rho2;
+            }
             double T = tx[0] * ty[0] +
                        (gc[0] * tx[3] * ty[0] + 3.0 * gc[1] * tx[2] * ty[1] + 3.0 * gc[2] * tx[1] * ty[2] +
                         gc[3] * tx[0] * ty[3]) / (24.0 * k2) -
@@ -364,8 +372,8 @@ static alf_result check_desc(const alf_gather_desc *d, alf_error *err)
     if (d->method < ALF_METHOD_AUTO || d->method > ALF_METHOD_TABLE)
         return alf__fail(err, ALF_ERR_PARAM, "gather method = %d is unknown", (int)d->method);
     if (d->samples < 0) return alf__fail(err, ALF_ERR_PARAM, "samples = %d must be >= 0 (0: planner)", d->samples);
-    if (d->model != ALF_MODEL_PARAXIAL && d->model != ALF_MODEL_EXACT)
-        return alf__fail(err, ALF_ERR_PARAM, "gather model = %d is unknown (0 paraxial, 1 exact)", (int)d->model);
+    if (d->model != ALF_MODEL_PARAXIAL && d->model != ALF_MODEL_EXACT && d->model != ALF_MODEL_AUTO)
+        return alf__fail(err, ALF_ERR_PARAM, "gather model = %d is unknown (0 paraxial, 1 exact, 2 auto)", (int)d->model);
     if (d->model == ALF_MODEL_EXACT && d->method != ALF_METHOD_BRUTE)
         return alf__fail(err, ALF_ERR_UNSUPPORTED,
                          "the exact model runs as the brute method only for now (method %s asked; issue 12)",
@@ -568,7 +576,30 @@ static void paraxial_range(alf_gather *g, const alf_gather_desc *d, double tol)
     double in_beam = sqrt(beam[0] * beam[0] + beam[1] * beam[1]);
     g->plan.paraxial_error = fmax(alf_paraxial_error_model(span, feat, d->lambda, fmin(in_beam, ang), 0.0),
                                   alf_paraxial_error_model(span, feat, d->lambda, ang, outside));
+    double b;
+    g->plan.paraxial_derived = alf__paraxial_bound(g, d, &b);
+    if (g->plan.paraxial_derived) g->plan.paraxial_error = b;
     g->plan.beyond_paraxial = g->plan.paraxial_error > ptol;
+}
+
+/* AUTO's choice, after the samples and the paraxial bound: paraxial where
+ * the bound is within the model's half of tol, else EXACT (brute) where
+ * it applies. */
+static void choose_model(alf_gather *g, const alf_gather_desc *d, double tol)
+{
+    alf_plan *pl = &g->plan;
+    pl->auto_paraxial_tol = (1.0 - AUTO_SAMPLE_SHARE) * tol;
+    pl->auto_exact_work = (double)g->ax[0].n * g->ax[1].n * (d->receiver_count > 0 ? (double)d->receiver_count : 1.0);
+    if (pl->paraxial_error <= pl->auto_paraxial_tol) return;
+    for (int k = 0; k < 2; k++) {
+        const axis *a = &g->ax[k];
+        if (a->open || a->npt > 0 || a->n == 0) return;
+    }
+    /* the brute exact sum, M_x M_y a receiver, within its cap, or the
+     * paraxial model stays (flagged, and the reason says why) */
+    if (pl->auto_exact_work > AUTO_EXACT_WORK) return;
+    g->model = ALF_MODEL_EXACT;
+    g->method = ALF_METHOD_BRUTE;
 }
 
 /* The far field per axis, then the X x 1/Z tables where it is not used. */
@@ -617,11 +648,13 @@ alf_result alf__gather_create(const alf_gather_desc *d, double outside, const ch
     if (!g) return alf__fail(err, ALF_ERR_ALLOC, "gather: out of memory");
     g->lambda = d->lambda;
     g->method = d->method == ALF_METHOD_AUTO ? ALF_METHOD_TABLE : d->method;
-    g->model = d->model;
+    g->model = d->model == ALF_MODEL_AUTO ? ALF_MODEL_PARAXIAL : d->model;
     g->levels = d->levels > 1 ? d->levels : 1;
     g->lmul = 1;
     for (int l = 1; l < g->levels; l++) g->lmul *= 3;
     double tol = d->tol > 0.0 ? d->tol : DEFAULT_TOL;
+    /* AUTO: half of tol to the samples, half to the model it keeps */
+    double stol = d->model == ALF_MODEL_AUTO ? AUTO_SAMPLE_SHARE * tol : tol;
     alf_plan *pl = &g->plan;
     pl->method = g->method;
     pl->requested = d->method;
@@ -637,14 +670,17 @@ alf_result alf__gather_create(const alf_gather_desc *d, double outside, const ch
 
     for (int i = 0; i < 3; i++) g->o[i] = d->occ.origin[i];
     if ((r = alf_occluder_frame(&d->occ, g->u, g->v, g->n, err)) || (r = place_source(g, &d->occ, &d->src, err)) ||
-        (r = make_axes(g, d, tol, &run, err)))
+        (r = make_axes(g, d, stol, &run, err)))
         goto fail;
     paraxial_range(g, d, tol);
+    if (d->model == ALF_MODEL_AUTO) choose_model(g, d, tol);
     pl->model = g->model;
+    pl->model_requested = d->model;
+    pl->method = g->method;
     pl->exact_bound = g->model == ALF_MODEL_EXACT ? exact_bound(g, d) : 0.0;
     double span = fmax(alf_transformer_span(g->ax[0].t), alf_transformer_span(g->ax[1].t));
     g->dth = d->lambda / (32.0 * (span > 0.0 ? span : d->lambda));
-    if ((r = make_tables(g, d, tol, &run, err))) goto fail;
+    if ((r = make_tables(g, d, stol, &run, err))) goto fail;
     pl->bytes = run.mem.peak;
     pl->max_bytes = run.mem.cap;
     alf__plan_reason(pl);

@@ -32,6 +32,17 @@
  * error cannot be tuned away, and 1e-3 of peak is what the validation
  * tests accept against Fresnel and Rayleigh-Sommerfeld (README). */
 #define MODEL_TOL_FLOOR 1e-3
+/* ALF_MODEL_AUTO's split of tol: this share to the samples, the rest to the
+ * model's own error, so that the two together stay within tol (the
+ * paraxial model where its derived bound fits its share; the floor above
+ * is for a model asked by name, whose error no choice can remove). */
+#define AUTO_SAMPLE_SHARE 0.5
+/* AUTO takes the exact model (brute, M_x M_y samples a receiver, each ~0.7
+ * us with T's derivatives) only up to this many sample evaluations over
+ * desc.receiver_count receivers (1 where that is 0): ~35 s on one core. Past
+ * it the paraxial model stays, flagged: a 5 mm square 10 mm away has 2e5
+ * samples an axis, 4e10 a receiver. */
+#define AUTO_EXACT_WORK 5e7
 /* The far field's share of an axis's tol (alf_axis_plan.tol) for its
  * approximation (its bound), and again for the Catmull-Rom interpolation of
  * P: with the rule's half (plan.c), where P is summed over the samples, a
@@ -104,6 +115,12 @@ static inline double axis_entry(const axis *a, double lambda, int i, double X, d
 }
 
 static inline int axis_entries(const axis *a) { return a->n + a->npt + (a->open ? 1 : 0); }
+
+/* The derived bound on the paraxial model's error against Rayleigh-
+ * Sommerfeld over the receivers, relative to peak (paraxial.c): 1 and
+ * *bound set, or 0 where it does not apply (masks other than slits and
+ * binary gratings, point terms, more than 4096 openings x times y). */
+int alf__paraxial_bound(const alf_gather *g, const alf_gather_desc *d, double *bound);
 
 /* Ix(X, Z) by the axis's own sums (gather.c). */
 double alf__axis_direct(const axis *a, double lambda, double X, double Z);

@@ -125,6 +125,9 @@ double alf__mem_about(const alf__mem *m);
 /* A transformer's bytes as alf__alloc counts them: the struct, its support
  * intervals and table (0 for NULL). */
 double alf__transformer_bytes(const alf_transformer *t);
+/* A binary mask's openings (SLITS, BIN_GRATING): n slits of width *a, centres
+ * *c0 + i *s; 0 (and nothing written) for every other kind. */
+int alf__transformer_openings(const alf_transformer *t, double *c0, double *s, double *a);
 /* alf_gather_create counting `outside` bytes against d->max_bytes and naming
  * `field` in a refusal (the set's and the effect's caps are over all their
  * gathers). */

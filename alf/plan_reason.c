@@ -148,12 +148,25 @@ void alf__plan_reason(alf_plan *pl)
                                           : "planner's count");
     /* the numbers the flag is computed from, so that the words agree with
      * them: the bound at the receivers against the tolerance it is held to */
+    char bt[64];
+    if (pl->model_requested == ALF_MODEL_AUTO)
+        put(&w, "model auto: %s, the paraxial bound %s (%s) %s its share of tol %.2g%s; exact's brute sum %.2g evaluations; ",
+            alf_model_name(pl->model), alf_bound_text(pl->paraxial_error, bt, sizeof bt),
+            pl->paraxial_derived ? "derived" : "angle model",
+            pl->paraxial_error <= pl->auto_paraxial_tol ? "within" : "over", pl->auto_paraxial_tol,
+            pl->model == ALF_MODEL_PARAXIAL && pl->paraxial_error > pl->auto_paraxial_tol
+                ? (pl->x.points || pl->y.points || !pl->x.samples || !pl->y.samples
+                       ? " (exact rays need every axis closed and no pinholes: paraxial kept)"
+                       : " (exact rays' brute sum would pass its cap of evaluations: paraxial kept)")
+                : "", pl->auto_exact_work);
     if (pl->model == ALF_MODEL_EXACT)
         put(&w, "exact rays: the cubic path term (corrected to first order) <= %.2g rad, max angle %.2f deg; ",
             pl->exact_bound, pl->max_angle * 180.0 / M_PI);
     else
-        put(&w, "paraxial: max angle %.2f deg, the model's error bound there %.2g of peak against %.0e%s; ",
-            pl->max_angle * 180.0 / M_PI, pl->paraxial_error, ptol, pl->beyond_paraxial ? " (BEYOND PARAXIAL RANGE)" : "");
+        put(&w, "paraxial: max angle %.2f deg, the model's error bound there %s (%s) against %.0e%s; ",
+            pl->max_angle * 180.0 / M_PI, alf_bound_text(pl->paraxial_error, bt, sizeof bt),
+            pl->paraxial_derived ? "derived" : "angle model", ptol,
+            pl->beyond_paraxial ? " (BEYOND PARAXIAL RANGE)" : "");
     far_prose(&w, pl, x, "x");
     put(&w, "; ");
     far_prose(&w, pl, y, "y");

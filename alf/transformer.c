@@ -543,3 +543,10 @@ alf_result alf_transformer_create_sampled(const alf_sampled_desc *d, double lamb
     *out = t;
     return ALF_OK;
 }
+
+int alf__transformer_openings(const alf_transformer *t, double *c0, double *s, double *a)
+{
+    if (!t || (t->kind != ALF_TX_SLITS && t->kind != ALF_TX_BIN_GRATING)) return 0;
+    *c0 = t->c0, *s = t->s, *a = t->a;
+    return t->nslit;
+}

@@ -18,7 +18,7 @@ static void usage(FILE *f)
           "                 | --aperture slits --width MM --separation MM [--count N] [--height MM]\n"
           "                 --wavelength NM [--source plane [--source-direction POLAR,AZIMUTH]\n"
           "                 | --source point --source-distance MM [--source-offset X,Y]]\n"
-          "                 [--method brute|separable|table] [--model paraxial|exact] [--samples auto|N]\n"
+          "                 [--method brute|separable|table] [--model auto|paraxial|exact] [--samples auto|N]\n"
           "                 [--tol T] [--max-memory MB] [--explain]\n"
           "\n"
           "Reads lines 'X Y Z' (mm, occluder frame, Z > 0 downstream) on stdin and writes\n"
@@ -38,8 +38,10 @@ static void usage(FILE *f)
           "  --source-distance MM   point source's distance before the occluder plane\n"
           "  --source-offset X,Y    point source's offset across the axis (mm, default 0,0)\n"
           "  --method M             brute (the paper's 2D loop), separable (default), table\n"
-          "  --model paraxial|exact the rays' geometry: the paper's paraxial one (default), or exact\n"
-          "                         (direction cosines, Rayleigh-Sommerfeld's weights; needs --method brute)\n"
+          "  --model M              the rays' geometry: auto (default: paraxial where its derived bound\n"
+          "                         against Rayleigh-Sommerfeld is within half of --tol, else exact),\n"
+          "                         paraxial (the paper's), or exact (direction cosines, Rayleigh-\n"
+          "                         Sommerfeld's weights; needs --method brute, which auto takes for it)\n"
           "  --samples auto|N       occluder samples per axis: the planner's choice (default) or N\n"
           "  --tol T                planner's target error relative to peak (default 1e-4)\n"
           "  --explain              print the planner's choices on stderr (and the memory it took)\n"
@@ -101,9 +103,9 @@ static int parse_flag(void *ctx, const char *f, const char *v)
         o->source = v;
     } else if (!strcmp(f, "--method")) return cli_method(prog, v, &o->method);
     else if (!strcmp(f, "--model")) {
-        if (strcmp(v, "paraxial") && strcmp(v, "exact"))
-            return !cli_fail(prog, "--model must be paraxial or exact, got '%s'", v);
-        o->model = strcmp(v, "exact") ? ALF_MODEL_PARAXIAL : ALF_MODEL_EXACT;
+        if (strcmp(v, "auto") && strcmp(v, "paraxial") && strcmp(v, "exact"))
+            return !cli_fail(prog, "--model must be auto, paraxial or exact, got '%s'", v);
+        o->model = !strcmp(v, "exact") ? ALF_MODEL_EXACT : !strcmp(v, "auto") ? ALF_MODEL_AUTO : ALF_MODEL_PARAXIAL;
     }
     else if (!strcmp(f, "--samples")) {
         if (!strcmp(v, "auto")) o->samples = 0;
@@ -227,7 +229,7 @@ static int create_gather(const options *o, alf_gather_desc *d, size_t n, alf_gat
 
 int main(int argc, char **argv)
 {
-    options o = {.source = "plane", .count = 2, .method = ALF_METHOD_SEPARABLE};
+    options o = {.source = "plane", .count = 2, .method = ALF_METHOD_SEPARABLE, .model = ALF_MODEL_AUTO};
     int rc = parse_args(argc, argv, &o);
     if (rc >= 0) return rc;
     double *pts;
@@ -292,8 +294,10 @@ int main(int argc, char **argv)
         /* the flag's own numbers: the model's bound at these receivers against
          * the tolerance it is held to (the planner's, at least 1e-3) */
         double held = o.tol > 1e-3 ? o.tol : 1e-3;
-        fprintf(stderr, "alf-probe: warning: receivers reach %.2f deg; the paraxial model's error bound there is %.2g "
-                "of peak, over the tolerance %.2g\n", plan->max_angle * 180 / 3.14159265358979, plan->paraxial_error, held);
+        char bt[64];
+        fprintf(stderr, "alf-probe: warning: receivers reach %.2f deg; the paraxial model's error bound there is %s, "
+                "over the tolerance %.2g\n", plan->max_angle * 180 / 3.14159265358979,
+                alf_bound_text(plan->paraxial_error, bt, sizeof bt), held);
     }
 
     double *irr = malloc(sizeof *irr * n);

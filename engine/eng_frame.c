@@ -170,10 +170,11 @@ void eng_frame_summarise(const eng_scene *s, eng_frame *f)
                   s->spectrum.lambda[s->spectrum.n - 1] * 1e9);
     /* a warning gives the numbers it is computed from: the receivers'
      * angle, the model's bound there and the tolerance it breaks */
-    char par[128] = "";
+    char par[160] = "", bt[64];
     if (f->plan.beyond_paraxial)
-        snprintf(par, sizeof par, " beyond paraxial range (receivers to %.2f deg: bound %.2g of peak > %.0e)",
-                 f->plan.max_angle * 180.0 / ENG_PI, f->plan.paraxial_error, fmax(f->plan.tol, 1e-3));
+        snprintf(par, sizeof par, " beyond paraxial range (receivers to %.2f deg; its error bound %s, over %.0e)",
+                 f->plan.max_angle * 180.0 / ENG_PI, alf_bound_text(f->plan.paraxial_error, bt, sizeof bt),
+                 fmax(f->plan.tol, 1e-3));
     snprintf(f->summary, sizeof f->summary, "%s %dx%d t=%.3f s: %s; x %d y %d samples per axis (%s, Nyquist %d, %d)%s%s; %.1f ms",
              s->name, f->w, f->h, s->time, wl, f->plan.x.samples, f->plan.y.samples,
              s->render.samples ? "forced" : "planner", f->plan.x.nyquist, f->plan.y.nyquist,

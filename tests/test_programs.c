@@ -126,35 +126,71 @@ static void probe_values(void)
     alf_slit two[2] = {{-0.1 * MM, 0.035 * MM}, {0.1 * MM, 0.035 * MM}}, one = {0, 0.035 * MM};
     double ys[3] = {0, 3, -7}, zz[2] = {1000, 800};
     int n = grid(p, 61, 12, ys, 3, zz, 2);
-    probe_case("Young's 0.035/0.2 mm, 550 nm, 0.8-1 m", "--aperture slits --width 0.035 --separation 0.2 --wavelength 550",
+    probe_case("Young's 0.035/0.2 mm, 550 nm, 0.8-1 m", "--aperture slits --width 0.035 --separation 0.2 --wavelength 550 --model paraxial",
                p, n, two, 2, &one, 1, 550 * NM, 0, 1e-4, NULL);
-    probe_case("Young's, --method table", "--aperture slits --width 0.035 --separation 0.2 --wavelength 550 --method table",
+    probe_case("Young's, --method table", "--aperture slits --width 0.035 --separation 0.2 --wavelength 550 --method table --model paraxial",
                p, n, two, 2, &one, 1, 550 * NM, 0, 1e-4, NULL);
     /* a rectangle, --height, near zone */
     alf_slit rx = {0, 0.5 * MM}, ry = {0, 0.3 * MM};
     double ys2[3] = {0, 0.1, -0.2}, z2[2] = {10, 20};
     n = grid(p, 41, 0.45, ys2, 3, z2, 2);
-    probe_case("rect 0.5 x 0.3 mm, 700 nm, 10-20 mm", "--aperture rect --width 0.5 --height 0.3 --wavelength 700", p, n,
+    probe_case("rect 0.5 x 0.3 mm, 700 nm, 10-20 mm", "--aperture rect --width 0.5 --height 0.3 --wavelength 700 --model paraxial", p, n,
                &rx, 1, &ry, 1, 700 * NM, 0, 1e-4, NULL);
     /* --source point --source-distance MM */
     alf_slit sq = {0, 0.5 * MM};
     double z3[1] = {10};
     n = grid(p, 41, 0.45, ys2, 3, z3, 1);
     probe_case("0.5 mm square, point source 500 mm before it, 10 mm",
-               "--aperture rect --width 0.5 --wavelength 700 --source point --source-distance 500", p, n, &sq, 1, &sq, 1,
+               "--aperture rect --width 0.5 --wavelength 700 --source point --source-distance 500 --model paraxial", p, n, &sq, 1, &sq, 1,
                700 * NM, 0.5, 1e-4, NULL);
     /* the same through the brute method, fewer points */
     n = grid(p, 9, 0.45, ys2, 1, z3, 1);
     probe_case("point source, --method brute",
-               "--aperture rect --width 0.5 --wavelength 700 --source point --source-distance 500 --method brute", p, n,
+               "--aperture rect --width 0.5 --wavelength 700 --source point --source-distance 500 --method brute --model paraxial", p, n,
                &sq, 1, &sq, 1, 700 * NM, 0.5, 1e-4, NULL);
     /* three slits */
     alf_slit three[3] = {{-0.1 * MM, 0.02 * MM}, {0, 0.02 * MM}, {0.1 * MM, 0.02 * MM}}, h = {0, 0.05 * MM};
     double z4[1] = {500}, ys4[2] = {0, 1};
     n = grid(p, 41, 6, ys4, 2, z4, 1);
     probe_case("3 slits 0.02 mm at 0.1 mm, height 0.05 mm, 633 nm, 0.5 m",
-               "--aperture slits --count 3 --width 0.02 --separation 0.1 --height 0.05 --wavelength 633", p, n, three,
+               "--aperture slits --count 3 --width 0.02 --separation 0.1 --height 0.05 --wavelength 633 --model paraxial", p, n, three,
                3, &h, 1, 633 * NM, 0, 1e-4, NULL);
+}
+
+/* alf-probe's default model (auto: the planner's choice) against
+ * Rayleigh-Sommerfeld (alf_ref_rs, no paraxial step), where the paraxial
+ * model is off by more than tol: the near-zone rect and the point source
+ * above, which the cases above hold to Fresnel with --model paraxial. */
+static void probe_case_rs(const char *label, const char *args, pt *p, int n, const alf_rect2 *r, int nr, double lam,
+                          double zs_m, double bound)
+{
+    char err[2048], lab[160];
+    int rc = probe(args, p, n, err, sizeof err);
+    double worst = 0, peak = 0, *ref = malloc(sizeof *ref * n);
+    /* the reference's point source is 1 at its foot; alf-probe's at the origin, the same point here */
+    for (int k = 0; rc == 0 && ref && k < n; k++) {
+        ref[k] = alf_ref_rs(r, nr, lam, 0, 0, zs_m, p[k].x * MM, p[k].y * MM, p[k].z * MM, 0);
+        peak = fmax(peak, ref[k]);
+    }
+    for (int k = 0; rc == 0 && ref && k < n; k++) worst = fmax(worst, fabs(p[k].i - ref[k]) / peak);
+    free(ref);
+    snprintf(lab, sizeof lab, "alf-probe %s: %d points vs Rayleigh-Sommerfeld, /peak", label, n);
+    if (rc) check_report(0, lab, "exit status %d: %s", rc, err);
+    else check_le(lab, worst, bound);
+}
+
+static void probe_values_rs(void)
+{
+    static pt p[400];
+    double ys2[3] = {0, 0.1, -0.2}, z2[2] = {10, 20}, z3[1] = {10};
+    alf_rect2 rect = {0, 0, 0.5 * MM, 0.3 * MM}, sq = {0, 0, 0.5 * MM, 0.5 * MM};
+    int n = grid(p, 21, 0.45, ys2, 3, z2, 2);
+    probe_case_rs("rect 0.5 x 0.3 mm, 700 nm, 10-20 mm, default model",
+                  "--aperture rect --width 0.5 --height 0.3 --wavelength 700", p, n, &rect, 1, 700 * NM, 0, 1e-4);
+    n = grid(p, 21, 0.45, ys2, 3, z3, 1);
+    probe_case_rs("0.5 mm square, point source 500 mm before it, default model",
+                  "--aperture rect --width 0.5 --wavelength 700 --source point --source-distance 500", p, n, &sq, 1,
+                  700 * NM, 0.5, 1e-4);
 }
 
 /* The README's example, run as printed, must print what the README shows. */
@@ -508,6 +544,7 @@ int main(int argc, char **argv)
     }
     readme_example();
     probe_values();
+    probe_values_rs();
     probe_explain();
     render_explain();
     render_frames();

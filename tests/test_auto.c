@@ -1,0 +1,134 @@
+/* test_auto.c - the planner's choice of model keeps its promise against
+ * Rayleigh-Sommerfeld (issue 12, items 1 and 4): with ALF_MODEL_AUTO the
+ * gather errs by at most tol of the peak against RS (the dense quadrature
+ * of alf/reference.c, no paraxial step, no transformer), at tol 1e-3, 1e-4
+ * and 1e-5, on random set-ups drawn with a fixed seed, including the wide
+ * angles, tilted and point sources where the paraxial model is out of its
+ * range and the planner must take exact rays.
+ *
+ * Set-ups: rects and 2 to 4 slits (a rect along y); 380-780 nm; openings 3
+ * to 200 wavelengths; Fresnel numbers 0.02 to 10; plane waves at normal
+ * incidence and tilted up to 20 degrees (the reference's plane wave: a
+ * point source 1e5 m away along the same direction), point sources 5 mm to
+ * 10 m in front, on and off the axis; receiver lines across the beam, over
+ * its edge and in the tails, reaching 0.01 to 30 degrees. The one miss
+ * allowed is the planner's own, flagged: the paraxial model kept past its
+ * share of tol because the exact brute sum would pass its cost cap
+ * (AUTO_EXACT_WORK); they are counted. About 10 s on one core.
+ * Also: AUTO keeps the paraxial model where the bound allows (its tables
+ * and speed), and says which it took. */
+#include "check.h"
+#include "rs_setups.h"
+#include <stdio.h>
+#include <stdlib.h>
+
+#define SEED 0xa070012u
+#define NSETUPS 300
+#define NPTS 31
+
+/* max |I - RS| / peak(RS) over the line */
+static double error_vs_rs(const rs_setup *s, alf_gather *g)
+{
+    double peak = 0, err = 0;
+    for (int i = 0; i < NPTS; i++) {
+        double X = rs_x(s, i, NPTS), rs = rs_ref(s, X);
+        peak = fmax(peak, rs);
+        err = fmax(err, fabs(alf_gather_irradiance_local(g, X, s->Y, s->Z) - rs));
+    }
+    return err / peak;
+}
+
+static void draw(rs_setup *s, int i)
+{
+    static const double tols[3] = {1e-3, 1e-4, 1e-5};
+    s->tol = tols[i % 3];
+    s->lambda = rs_lerp(380, 780) * NM;
+    s->nslit = rs_urand() < 0.5 ? 1 : 2 + (int)(rs_urand() * 3);
+    s->w = s->lambda * rs_logu(3, 200);
+    s->sep = s->w * rs_lerp(1.5, 5);
+    s->h = s->lambda * rs_logu(3, 200);
+    double span = s->nslit > 1 ? (s->nslit - 1) * s->sep + s->w : s->w, D = fmax(span, s->h);
+    s->Z = fmax(D * D / (s->lambda * rs_logu(0.02, 10)), 1 * MM);
+    double u = rs_urand();
+    s->src = u < 0.4 ? RS_PLANE : u < 0.7 ? RS_TILTED : RS_POINT;
+    s->pol = s->az = s->xs = s->ys = s->zs = 0;
+    if (s->src == RS_TILTED) {
+        s->pol = (rs_urand() < 0.5 ? rs_logu(0.01, 2) : rs_lerp(2, 20)) * DEG, s->az = rs_lerp(0, 360) * DEG;
+    } else if (s->src == RS_POINT) {
+        s->zs = rs_logu(5 * MM, 10);
+        double off = rs_lerp(0, 15) * DEG, az = rs_lerp(0, 360) * DEG;
+        s->xs = s->zs * tan(off) * cos(az), s->ys = s->zs * tan(off) * sin(az);
+    }
+    double cx, cy;
+    rs_beam_centre(s, &cx, &cy);
+    /* a third of the set-ups within half a degree, where the paraxial
+     * model can hold to 1e-5, a third to 3 and a third to 30 degrees */
+    double half = fmax(0.5 * span, s->lambda * s->Z / s->w), ru = rs_urand();
+    double reach = s->Z * tan((ru < 1.0 / 3 ? rs_logu(0.01, 0.5) : ru < 2.0 / 3 ? rs_lerp(0.5, 3) : rs_lerp(3, 30)) * DEG);
+    double kind = rs_urand();
+    if (kind < 0.4) s->x0 = cx - fmin(half, reach), s->x1 = cx + fmin(half, reach);
+    else if (kind < 0.7) s->x0 = cx + 0.5 * half, s->x1 = cx + fmin(2.0 * half, 0.5 * half + reach);
+    else s->x0 = cx, s->x1 = cx + reach;
+    s->Y = cy + (rs_urand() < 0.5 ? 0 : rs_lerp(-1, 1) * fmax(0.5 * s->h, s->lambda * s->Z / s->h));
+}
+
+int main(void)
+{
+    rs_rng = SEED;
+    int fails[3] = {0, 0, 0}, runs[3] = {0, 0, 0}, exact = 0, kept = 0;
+    double worst[3] = {0, 0, 0};
+    for (int i = 0; i < NSETUPS; i++) {
+        rs_setup s;
+        alf_gather *g = NULL;
+        draw(&s, i);
+        alf_gather_desc d = rs_desc(&s, ALF_MODEL_AUTO, ALF_METHOD_SEPARABLE, NPTS);
+        alf_error e;
+        if (alf_gather_create(&d, &g, &e)) {
+            printf("gather: %s\n", e.msg);
+            return 1;
+        }
+        const alf_plan *p = alf_gather_get_plan(g);
+        double err = error_vs_rs(&s, g);
+        int t = i % 3;
+        runs[t]++;
+        exact += p->model == ALF_MODEL_EXACT;
+        worst[t] = fmax(worst[t], err / s.tol);
+        /* the one miss allowed: paraxial kept, flagged in the plan, because
+         * the exact sum would pass its cost cap */
+        int capped = p->model == ALF_MODEL_PARAXIAL && p->paraxial_error > p->auto_paraxial_tol;
+        kept += capped;
+        if (err > s.tol && !capped) fails[t]++;
+        printf("  %3d tol %.0e n=%d w=%.3g h=%.3g Z=%.3g src=%d pol=%.1f zs=%.3g x=[%.3g,%.3g] Y=%.3g: %s (bound %.1e, cubic %.1e rad), "
+               "error %.2e%s\n",
+               i, s.tol, s.nslit, s.w / MM, s.h / MM, s.Z / MM, s.src, s.pol / DEG, s.zs / MM, s.x0 / MM, s.x1 / MM,
+               s.Y / MM, alf_model_name(p->model), p->paraxial_error, p->exact_bound, err, err > s.tol ? "  OVER" : "");
+        alf_gather_destroy(g);
+    }
+    printf("     %d of %d set-ups took exact rays; %d kept paraxial past its share of tol (exact over its cost cap)\n",
+           exact, NSETUPS, kept);
+    for (int t = 0; t < 3; t++) {
+        char name[80];
+        snprintf(name, sizeof name, "AUTO within tol %.0e of RS, every set-up", t == 0 ? 1e-3 : t == 1 ? 1e-4 : 1e-5);
+        check_report(fails[t] == 0, name, "%d of %d over (worst error / tol %.2f)", fails[t], runs[t], worst[t]);
+    }
+    check_report(exact > 0 && exact < NSETUPS, "AUTO takes each model somewhere", "%d exact of %d", exact, NSETUPS);
+    /* the cost cap: a 5 mm square 10 mm before 9 receivers has ~2e5 samples
+     * an axis, an exact brute sum of ~4e11: paraxial stays, and says why */
+    {
+        rs_setup c = {.nslit = 1, .w = 5 * MM, .h = 5 * MM, .lambda = 500 * NM, .Z = 10 * MM, .tol = 1e-4,
+                   .x0 = -4 * MM, .x1 = 4 * MM};
+        alf_gather_desc d = rs_desc(&c, ALF_MODEL_AUTO, ALF_METHOD_SEPARABLE, 9);
+        alf_gather *g;
+        alf_error e;
+        int rc = alf_gather_create(&d, &g, &e);
+        const alf_plan *p = rc ? NULL : alf_gather_get_plan(g);
+        check_report(p && p->model == ALF_MODEL_PARAXIAL && p->auto_exact_work > 5e7 && p->beyond_paraxial &&
+                         strstr(p->reason, "cap of evaluations") != NULL,
+                     "AUTO past the exact sum's cost cap: paraxial kept, flagged, said",
+                     "%s, %.2g evaluations, flag %d", p ? alf_model_name(p->model) : e.msg, p ? p->auto_exact_work : 0,
+                     p ? p->beyond_paraxial : -1);
+        if (!rc) alf_gather_destroy(g);
+    }
+    printf("-- test_auto: %d ok, %d failed\n", check_ok_count, check_fail_count);
+    return check_fail_count != 0;
+}
