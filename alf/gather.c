@@ -678,6 +678,12 @@ alf_result alf__gather_create(const alf_gather_desc *d, double outside, const ch
     pl->model_requested = d->model;
     pl->method = g->method;
     pl->exact_bound = g->model == ALF_MODEL_EXACT ? exact_bound(g, d) : 0.0;
+    /* what the first-order correction leaves, about the cubic phase's
+     * square over 2, against the model's share of tol (AUTO) or the floor
+     * a model asked by name is held to */
+    pl->exact_beyond = g->model == ALF_MODEL_EXACT &&
+                       0.5 * pl->exact_bound * pl->exact_bound >
+                           (d->model == ALF_MODEL_AUTO ? (1.0 - AUTO_SAMPLE_SHARE) * tol : fmax(tol, MODEL_TOL_FLOOR));
     double span = fmax(alf_transformer_span(g->ax[0].t), alf_transformer_span(g->ax[1].t));
     g->dth = d->lambda / (32.0 * (span > 0.0 ? span : d->lambda));
     if ((r = make_tables(g, d, stol, &run, err))) goto fail;

@@ -300,6 +300,11 @@ int main(int argc, char **argv)
                 alf_bound_text(plan->paraxial_error, bt, sizeof bt), held);
     }
 
+    if (plan->exact_beyond)
+        fprintf(stderr, "alf-probe: warning: exact rays' cubic path term reaches %.2g rad; what its first-order "
+                "correction leaves, about %.2g of peak, passes the tolerance\n", plan->exact_bound,
+                0.5 * plan->exact_bound * plan->exact_bound);
+
     double *irr = malloc(sizeof *irr * n);
     if (!irr) {
         fputs("alf-probe: out of memory\n", stderr);

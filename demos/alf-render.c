@@ -304,6 +304,7 @@ static int write_raw(const options *o, const eng_frame *fr, eng_error *e)
         if (!fr->inset_shown) {
             snprintf(e->msg, sizeof e->msg, "--inset-pfm '%s': this frame has no inset (nothing lit to frame, or "
                      "a picture under 24 pixels a side)", o->inset_pfm);
+            e->code = ENG_ERR_UNSUPPORTED; /* a frame the flag cannot serve: nothing written, exit 1 */
             bad = 1;
         } else bad = eng_frame_write_pfm(fr->inset, o->inset_pfm, e) != ENG_OK;
     }

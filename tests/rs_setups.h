@@ -5,8 +5,10 @@
  * across X), its gather desc, and its two references: the paraxial field by
  * Fresnel integrals (alf_ref_slits_1d) and Rayleigh-Sommerfeld by the dense
  * quadrature of alf/reference.c. A plane wave is, for the RS reference, a
- * point source RS_PLANE_FAR metres away along the same direction: its
- * curvature over a millimetre opening is ~1e-5 rad. */
+ * point source RS_PLANE_FAR metres away along the same direction: over a
+ * millimetre opening its curvature is ~1e-9 rad, and its spreading over Z
+ * = 100 m 2e-7 of the intensity (at 1e5 m that spreading, 2 Z / R, was
+ * 7.4e-4 at 37 m: tests then blamed the gather for the reference). */
 #ifndef RS_SETUPS_H
 #define RS_SETUPS_H
 #include "alf.h"
@@ -19,7 +21,7 @@
 #define MM 1e-3
 #define NM 1e-9
 #define DEG (M_PI / 180)
-#define RS_PLANE_FAR 1e5
+#define RS_PLANE_FAR 1e9
 
 /* xorshift32, seeded by the test: the same draws on every machine */
 static uint32_t rs_rng;

@@ -215,14 +215,16 @@ static inline int fuzz_eta_cap(void *user, double fraction, double eta_s, const 
 /* What the input's last byte sets beside its fields (so that the fields'
  * decoding is that of the corpus before): the ETA hook with its own flag,
  * half the time a memory cap from 4 KiB to 128 MiB (2^(12+k)), which
- * reaches the planner's refusals and their clean-up under ASan, and a
- * quarter of the time the exact-ray model (issue 12: brute only, distributed
- * parts only; anything else must be refused with a message). */
+ * reaches the planner's refusals and their clean-up under ASan, a quarter
+ * of the time the exact-ray model (issue 12: brute only, distributed parts
+ * only; anything else must be refused with a message) and a quarter the
+ * planner's choice of model (AUTO: the derived paraxial bound, then exact
+ * rays where it is over and their cost cap allows). */
 typedef struct fuzz_caps {
     alf_progress hook;
     int fired;
     double max_bytes; /* 0: the default */
-    alf_model model;  /* a quarter of the inputs: exact rays (gather only) */
+    alf_model model;  /* a quarter of the inputs: exact rays, a quarter AUTO (gather only) */
 } fuzz_caps;
 
 static inline void fuzz_caps_init(fuzz_caps *l, const uint8_t *data, size_t size)
@@ -231,7 +233,7 @@ static inline void fuzz_caps_init(fuzz_caps *l, const uint8_t *data, size_t size
     l->fired = 0;
     l->hook = (alf_progress){fuzz_eta_cap, &l->fired};
     l->max_bytes = v & 1 ? ldexp(1.0, 12 + (int)((v >> 1) % 16)) : 0.0;
-    l->model = ((v >> 5) & 3) == 3 ? ALF_MODEL_EXACT : ALF_MODEL_PARAXIAL;
+    l->model = ((v >> 5) & 3) == 3 ? ALF_MODEL_EXACT : ((v >> 5) & 3) == 2 ? ALF_MODEL_AUTO : ALF_MODEL_PARAXIAL;
 }
 
 

@@ -161,8 +161,11 @@ int fuzz_gather(const uint8_t *data, size_t size)
         double cy = (p->y.samples + p->y.points) * (d.ty ? 1 : eval_cost(&d.occ.y));
         /* an exact pair term: direction cosines, r^4 and T's theta-derivatives
          * by central differences, about FUZZ_EXACT_TERM brute terms */
-        double cost = 4 * (d.method == ALF_METHOD_BRUTE ? FUZZ_BRUTE_TERM * cx * cy : cx + cy) *
-                      (d.model == ALF_MODEL_EXACT ? FUZZ_EXACT_TERM : 1.0);
+        /* the method and model the plan runs (AUTO resolved) */
+        double cost = 4 * (p->method == ALF_METHOD_BRUTE ? FUZZ_BRUTE_TERM * cx * cy : cx + cy) *
+                      (p->model == ALF_MODEL_EXACT ? FUZZ_EXACT_TERM : 1.0);
+        if (p->model == ALF_MODEL_AUTO || p->model_requested != d.model)
+            bad = fuzz_fail("gather", "plan model %d (asked %d, recorded %d)", p->model, d.model, p->model_requested);
         if (p->x.table_n > 0 && p->y.table_n > 0) cost = 1;
         int npts = cost > FUZZ_EVAL_MAX ? 0 : 8 * cost > FUZZ_EVAL_MAX ? 1 : 8;
         for (int i = 0; i < npts && !bad; i++) {
