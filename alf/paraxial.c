@@ -36,9 +36,10 @@
  * smooth f and F here converges from below; the tests hold the bound over
  * the measured error on random set-ups (tests/test_paraxial_bound.c). The
  * paraxial |U| per axis and the peak come from the gather's own axis sums
- * at PB_PEAK_PROBES receivers a line; the bound's receivers are the box's
- * corners, centre lines and centre (f and F grow with |u|, so the ends of
- * the box are where they are largest). */
+ * at PB_PEAK_PROBES receivers a line; the bound's receivers a PB_LAT x
+ * PB_LAT lattice over the box at its nearest and farthest Z (f and F grow
+ * with |u|, the envelope of |U| falls away from the beam: the lattice
+ * follows both). Its cost is a few ms a gather (Young's: ~3 ms of 24). */
 #include "gather_impl.h"
 #include <complex.h>
 #include <string.h>
@@ -49,12 +50,13 @@
 /* samples per side of an opening for the variations of f and F (2 where
  * the masks have many openings: the corners then carry the bound) */
 #define PB_STEPS 16
+#define PB_CELL_STEPS 8
 #define PB_STEPS_MANY 2
 #define PB_MANY_PAIRS 64
 /* openings (x times y) past which no bound is derived here (the old model
  * stands in): a 4096-slit grating is ~1 M evaluations of h */
 #define PB_MAX_PAIRS 4096
-#define PB_LAT 7
+#define PB_LAT 5
 #define PB_PEAK_PROBES 33
 /* the probes' work, in transformer evaluations an axis, past which they
  * thin out (to 3 a line at the least) */
@@ -74,7 +76,11 @@ typedef struct pb {
     int open[2];
     int line;               /* pb_h's mode: -1 both axes closed, else the closed axis */
     double complex base;    /* 1 + h at the reference point, relative to q* */
+    double complex ibase;   /* 1 / base */
 } pb;
+
+/* |z| without hypot's care for overflow (the values here are O(1)) */
+static inline double pb_abs(double complex z) { return sqrt(creal(z) * creal(z) + cimag(z) * cimag(z)); }
 
 /* Exact and paraxial phases at q = (x, y) relative to q*, and A/A(q*).
  * Differences of distances as (d^2 - d0^2)/(r + r0): full relative
@@ -150,7 +156,7 @@ static double complex pb_hstar(const pb *p, double ux, double uy, int line)
  * normalised there instead of at q* (u still about q*). */
 static double complex pb_h(const pb *p, double ux, double uy, int line)
 {
-    return (1.0 + pb_hstar(p, ux, uy, line)) / p->base - 1.0;
+    return (1.0 + pb_hstar(p, ux, uy, line)) * p->ibase - 1.0;
 }
 
 /* The 1D bound of one opening [a, b] (u about q*) along axis `ax` (the
@@ -169,10 +175,11 @@ static double pb_edge(const pb *p, int ax, const double qr[2], double a, double 
         double u = a + du * i;
         if (fabs(u) < tiny) u = u < 0 ? -tiny : tiny; /* f is smooth through u = 0 */
         double complex h = ax ? pb_h(p, qr[0] - p->q0[0], u, p->line) : pb_h(p, u, qr[1] - p->q0[1], p->line);
-        f[i] = h / (kc * u), us[i] = u;
-        if (i == 0 || i == steps) ibp += cabs(f[i]);
-        if (i) ibp += cabs(f[i] - f[i - 1]), direct += 0.5 * du * (habs + cabs(h));
-        habs = cabs(h);
+        f[i] = h * (1.0 / (kc * u)), us[i] = u;
+        double ha = pb_abs(h);
+        if (i == 0 || i == steps) ibp += pb_abs(f[i]);
+        if (i) ibp += pb_abs(f[i] - f[i - 1]), direct += 0.5 * du * (habs + ha);
+        habs = ha;
     }
     double best = fmin(ibp, direct);
     /* An opening clear of q* (psi' never 0 on it) takes a second
@@ -181,13 +188,13 @@ static double pb_edge(const pb *p, int ax, const double qr[2], double a, double 
      * variation of f gives way to the much smaller ends and variation of g. */
     if (a * b > 0.0) {
         double complex g[PB_STEPS];
-        double ibp2 = cabs(f[0]) + cabs(f[steps]);
+        double ibp2 = pb_abs(f[0]) + pb_abs(f[steps]);
         for (int i = 0; i < steps; i++) {
             double um = 0.5 * (us[i] + us[i + 1]);
-            g[i] = (f[i + 1] - f[i]) / (us[i + 1] - us[i]) / (kc * um);
-            if (i) ibp2 += cabs(g[i] - g[i - 1]);
+            g[i] = (f[i + 1] - f[i]) * (1.0 / ((us[i + 1] - us[i]) * kc * um));
+            if (i) ibp2 += pb_abs(g[i] - g[i - 1]);
         }
-        ibp2 += cabs(g[0]) + cabs(g[steps - 1]);
+        ibp2 += pb_abs(g[0]) + pb_abs(g[steps - 1]);
         best = fmin(best, ibp2);
     }
     return best;
@@ -200,40 +207,46 @@ static double pb_edge(const pb *p, int ax, const double qr[2], double a, double 
  * other (either way round), and the triangle inequality along both. */
 static double pb_cell(const pb *p, const double qr[2], double a, double b, double c, double d, int steps)
 {
+    if (steps > PB_CELL_STEPS) steps = PB_CELL_STEPS;
     double kc = p->k * p->c, tx = 0.25 * (b - a) / steps, ty = 0.25 * (d - c) / steps;
     double dx = (b - a) / steps, dy = (d - c) / steps;
-    double complex F[PB_STEPS + 1][PB_STEPS + 1], Fx[PB_STEPS + 1][PB_STEPS + 1], Fy[PB_STEPS + 1][PB_STEPS + 1];
-    double M[PB_STEPS + 1][PB_STEPS + 1];
+    double complex F[PB_CELL_STEPS + 1][PB_CELL_STEPS + 1], Fx[PB_CELL_STEPS + 1][PB_CELL_STEPS + 1],
+        Fy[PB_CELL_STEPS + 1][PB_CELL_STEPS + 1], hy[PB_CELL_STEPS + 1];
+    double M[PB_CELL_STEPS + 1][PB_CELL_STEPS + 1], uys[PB_CELL_STEPS + 1];
+    for (int j = 0; j <= steps; j++) {
+        double uy = c + dy * j;
+        if (fabs(uy) < ty) uy = uy < 0 ? -ty : ty;
+        uys[j] = uy, hy[j] = pb_h(p, qr[0] - p->q0[0], uy, -1);
+    }
     for (int i = 0; i <= steps; i++) {
         double ux = a + dx * i;
         if (fabs(ux) < tx) ux = ux < 0 ? -tx : tx;
         double complex hx = pb_h(p, ux, qr[1] - p->q0[1], -1);
         for (int j = 0; j <= steps; j++) {
-            double uy = c + dy * j;
-            if (fabs(uy) < ty) uy = uy < 0 ? -ty : ty;
-            double complex m = pb_h(p, ux, uy, -1) - hx - pb_h(p, qr[0] - p->q0[0], uy, -1);
-            M[i][j] = cabs(m);
-            Fx[i][j] = m / (kc * ux);
-            Fy[i][j] = m / (kc * uy);
-            F[i][j] = m / (kc * kc * ux * uy);
+            double uy = uys[j];
+            double complex m = pb_h(p, ux, uy, -1) - hx - hy[j];
+            M[i][j] = pb_abs(m);
+            Fx[i][j] = m * (1.0 / (kc * ux));
+            Fy[i][j] = m * (1.0 / (kc * uy));
+            F[i][j] = m * (1.0 / (kc * kc * ux * uy));
         }
     }
-    double both = cabs(F[0][0]) + cabs(F[0][steps]) + cabs(F[steps][0]) + cabs(F[steps][steps]);
+    double both = pb_abs(F[0][0]) + pb_abs(F[0][steps]) + pb_abs(F[steps][0]) + pb_abs(F[steps][steps]);
     for (int i = 0; i < steps; i++) {
-        both += cabs(F[i + 1][0] - F[i][0]) + cabs(F[i + 1][steps] - F[i][steps]);
-        both += cabs(F[0][i + 1] - F[0][i]) + cabs(F[steps][i + 1] - F[steps][i]);
-        for (int j = 0; j < steps; j++) both += cabs(F[i + 1][j + 1] - F[i + 1][j] - F[i][j + 1] + F[i][j]);
+        both += pb_abs(F[i + 1][0] - F[i][0]) + pb_abs(F[i + 1][steps] - F[i][steps]);
+        both += pb_abs(F[0][i + 1] - F[0][i]) + pb_abs(F[steps][i + 1] - F[steps][i]);
+        for (int j = 0; j < steps; j++) both += pb_abs(F[i + 1][j + 1] - F[i + 1][j] - F[i][j + 1] + F[i][j]);
     }
     /* the line bounds (by parts along one axis) at each node of the other,
      * then the trapezoid over that other axis */
-    double xline[PB_STEPS + 1], yline[PB_STEPS + 1], direct = 0.0, alongx = 0.0, alongy = 0.0;
+    double xline[PB_CELL_STEPS + 1], yline[PB_CELL_STEPS + 1], direct = 0.0, alongx = 0.0, alongy = 0.0;
     for (int j = 0; j <= steps; j++) {
-        xline[j] = cabs(Fx[0][j]) + cabs(Fx[steps][j]);
-        for (int i = 0; i < steps; i++) xline[j] += cabs(Fx[i + 1][j] - Fx[i][j]);
+        xline[j] = pb_abs(Fx[0][j]) + pb_abs(Fx[steps][j]);
+        for (int i = 0; i < steps; i++) xline[j] += pb_abs(Fx[i + 1][j] - Fx[i][j]);
     }
     for (int i = 0; i <= steps; i++) {
-        yline[i] = cabs(Fy[i][0]) + cabs(Fy[i][steps]);
-        for (int j = 0; j < steps; j++) yline[i] += cabs(Fy[i][j + 1] - Fy[i][j]);
+        yline[i] = pb_abs(Fy[i][0]) + pb_abs(Fy[i][steps]);
+        for (int j = 0; j < steps; j++) yline[i] += pb_abs(Fy[i][j + 1] - Fy[i][j]);
     }
     for (int i = 0; i < steps; i++) {
         alongx += 0.5 * dy * (xline[i] + xline[i + 1]);
@@ -333,9 +346,9 @@ static double pb_envelope(const pb *p, const pb_mask *m, int k)
 static double pb_at(pb *p, const alf_gather *g, const pb_mask m[2], const double qr[2], double nu_star,
                     const double env[2], double pk, int steps)
 {
-    p->base = 1.0;
     p->base = 1.0 + pb_hstar(p, qr[0] - p->q0[0], qr[1] - p->q0[1], p->line);
-    double nu = nu_star * cabs(p->base), del[2] = {0.0, 0.0}, mixed = 0.0, norm = sqrt(p->lambda * p->Z);
+    p->ibase = 1.0 / p->base;
+    double nu = nu_star * pb_abs(p->base), del[2] = {0.0, 0.0}, mixed = 0.0, norm = sqrt(p->lambda * p->Z);
     (void)g;
     for (int k = 0; k < 2; k++) {
         if (p->open[k]) continue;
@@ -409,17 +422,16 @@ int alf__paraxial_bound(const alf_gather *g, const alf_gather_desc *d, double *b
                 pb_place(&p, g, X, Y, iz ? hi[2] : lo[2]);
                 double nu_star = pb_nu(&p, g), env[2] = {pb_envelope(&p, &m[0], 0), pb_envelope(&p, &m[1], 1)};
                 /* reference points per axis: q* itself where it lies in an
-                 * opening (h must vanish there), else also the centre of the
-                 * openings' extent and the nearest opening's centre, where
-                 * the phase error common to the whole mask drops out */
-                double cand[2][3];
+                 * opening (h must vanish there), else also the nearest
+                 * opening's centre, where the phase error common to the
+                 * mask drops out */
+                double cand[2][2];
                 int nc[2];
                 for (int k = 0; k < 2; k++) {
                     cand[k][0] = p.q0[k], nc[k] = 1;
                     if (pb_inside(&m[k], p.q0[k])) continue;
                     double i = m[k].s > 0.0 ? floor((p.q0[k] - m[k].c0) / m[k].s + 0.5) : 0.0;
                     i = fmin(fmax(i, 0.0), m[k].n - 1.0);
-                    cand[k][nc[k]++] = m[k].c0 + 0.5 * (m[k].n - 1) * m[k].s;
                     cand[k][nc[k]++] = m[k].c0 + i * m[k].s;
                 }
                 double best = INFINITY;
