@@ -119,7 +119,8 @@ static inline int axis_entries(const axis *a) { return a->n + a->npt + (a->open 
 /* The derived bound on the paraxial model's error against Rayleigh-
  * Sommerfeld over the receivers, relative to peak (paraxial.c): 1 and
  * *bound set, or 0 where it does not apply (masks other than slits and
- * binary gratings, point terms, more than 4096 openings x times y). */
+ * binary gratings, point terms, or a mask whose bound would cost past
+ * ~20 ms: more than ~100 openings x times y). */
 int alf__paraxial_bound(const alf_gather *g, const alf_gather_desc *d, double *bound);
 
 /* Ix(X, Z) by the axis's own sums (gather.c). */

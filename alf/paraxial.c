@@ -47,16 +47,21 @@
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
 #endif
-/* samples per side of an opening for the variations of f and F (2 where
- * the masks have many openings: the corners then carry the bound) */
+/* samples per side of an opening for the variations of f (16) and F (8 a
+ * side; 2 where the masks have many openings: the corners then carry the
+ * bound) */
 #define PB_STEPS 16
 #define PB_CELL_STEPS 8
 #define PB_STEPS_MANY 2
-#define PB_MANY_PAIRS 64
-/* openings (x times y) past which no bound is derived here (the old model
- * stands in): a 4096-slit grating is ~1 M evaluations of h */
-#define PB_MAX_PAIRS 4096
+#define PB_MANY_PAIRS 16
+/* receivers a side of the lattice, and the fewer for a costly mask */
 #define PB_LAT 5
+#define PB_LAT_FEW 3
+/* The bound's work, in evaluations of h, past which it thins (the lattice
+ * to PB_LAT_FEW) and then gives way to the angle model: ~2e5 is ~20 ms.
+ * A fabric's grating of 64 x 64 openings asked 2e7 on the full lattice,
+ * 31 wavelengths a frame. */
+#define PB_WORK_MAX 2e5
 #define PB_PEAK_PROBES 33
 /* the probes' work, in transformer evaluations an axis, past which they
  * thin out (to 3 a line at the least) */
@@ -382,9 +387,14 @@ int alf__paraxial_bound(const alf_gather *g, const alf_gather_desc *d, double *b
         m[k].n = p.open[k] ? 0 : alf__transformer_openings(a->t, &m[k].c0, &m[k].s, &m[k].a);
         if (!p.open[k] && (m[k].n <= 0 || a->npt > 0)) return 0;
     }
-    long pairs = (long)(m[0].n ? m[0].n : 1) * (m[1].n ? m[1].n : 1);
-    if (pairs > PB_MAX_PAIRS) return 0;
-    int steps = pairs > PB_MANY_PAIRS ? PB_STEPS_MANY : PB_STEPS;
+    double pairs = (double)(m[0].n ? m[0].n : 1) * (m[1].n ? m[1].n : 1);
+    int steps = pairs > PB_MANY_PAIRS ? PB_STEPS_MANY : PB_STEPS, cs = steps < PB_CELL_STEPS ? steps : PB_CELL_STEPS;
+    /* per receiver and reference point: the openings' edges, and the pairs'
+     * cells (three evaluations a node) where both axes are closed */
+    double per = (m[0].n + m[1].n) * (steps + 1.0) + (m[0].n && m[1].n ? 3.0 * pairs * (cs + 1.0) * (cs + 1.0) : 0.0);
+    int nzl = d->receivers.hi[2] > d->receivers.lo[2] ? 2 : 1, lat = PB_LAT;
+    if (nzl * lat * lat * 4.0 * per > PB_WORK_MAX) lat = PB_LAT_FEW;
+    if (nzl * lat * lat * 4.0 * per > PB_WORK_MAX) return 0;
     p.line = p.open[0] == p.open[1] ? -1 : p.open[0] ? 1 : 0;
     p.lambda = d->lambda, p.k = 2.0 * M_PI / d->lambda;
     p.point = g->ax[0].psrc;
@@ -416,9 +426,9 @@ int alf__paraxial_bound(const alf_gather *g, const alf_gather_desc *d, double *b
     if (!(pk > 0.0)) return 0;
     double worst = 0.0;
     for (int iz = 0; iz < nz; iz++)
-        for (int ix = 0; ix < PB_LAT; ix++)
-            for (int iy = 0; iy < PB_LAT; iy++) {
-                double X = lo[0] + (hi[0] - lo[0]) * ix / (PB_LAT - 1), Y = lo[1] + (hi[1] - lo[1]) * iy / (PB_LAT - 1);
+        for (int ix = 0; ix < lat; ix++)
+            for (int iy = 0; iy < lat; iy++) {
+                double X = lo[0] + (hi[0] - lo[0]) * ix / (lat - 1), Y = lo[1] + (hi[1] - lo[1]) * iy / (lat - 1);
                 pb_place(&p, g, X, Y, iz ? hi[2] : lo[2]);
                 double nu_star = pb_nu(&p, g), env[2] = {pb_envelope(&p, &m[0], 0), pb_envelope(&p, &m[1], 1)};
                 /* reference points per axis: q* itself where it lies in an
