@@ -58,10 +58,10 @@
 #define PB_LAT 5
 #define PB_LAT_FEW 3
 /* The bound's work, in evaluations of h, past which it thins (the lattice
- * to PB_LAT_FEW) and then gives way to the angle model: ~2e5 is ~20 ms.
+ * to PB_LAT_FEW) and then gives way to the angle model: 1e5 is ~5 ms.
  * A fabric's grating of 64 x 64 openings asked 2e7 on the full lattice,
  * 31 wavelengths a frame. */
-#define PB_WORK_MAX 2e5
+#define PB_WORK_MAX 1e5
 #define PB_PEAK_PROBES 33
 /* the probes' work, in transformer evaluations an axis, past which they
  * thin out (to 3 a line at the least) */
@@ -348,13 +348,12 @@ static double pb_envelope(const pb *p, const pb_mask *m, int k)
 
 /* The bound at the placed receiver with the reference point qr: |I_ex -
  * I_par| over pk (the header's inequality). */
-static double pb_at(pb *p, const alf_gather *g, const pb_mask m[2], const double qr[2], double nu_star,
-                    const double env[2], double pk, int steps)
+static double pb_at(pb *p, const pb_mask m[2], const double qr[2], double nu_star, const double env[2], double pk,
+                    int steps, int with_mixed)
 {
     p->base = 1.0 + pb_hstar(p, qr[0] - p->q0[0], qr[1] - p->q0[1], p->line);
     p->ibase = 1.0 / p->base;
     double nu = nu_star * pb_abs(p->base), del[2] = {0.0, 0.0}, mixed = 0.0, norm = sqrt(p->lambda * p->Z);
-    (void)g;
     for (int k = 0; k < 2; k++) {
         if (p->open[k]) continue;
         for (int i = 0; i < m[k].n; i++) {
@@ -363,7 +362,7 @@ static double pb_at(pb *p, const alf_gather *g, const pb_mask m[2], const double
         }
         del[k] /= norm;
     }
-    if (!p->open[0] && !p->open[1]) {
+    if (with_mixed && !p->open[0] && !p->open[1]) {
         for (int i = 0; i < m[0].n; i++)
             for (int j = 0; j < m[1].n; j++) {
                 double cx = m[0].c0 + i * m[0].s - p->q0[0], cy = m[1].c0 + j * m[1].s - p->q0[1];
@@ -391,10 +390,12 @@ int alf__paraxial_bound(const alf_gather *g, const alf_gather_desc *d, double *b
     int steps = pairs > PB_MANY_PAIRS ? PB_STEPS_MANY : PB_STEPS, cs = steps < PB_CELL_STEPS ? steps : PB_CELL_STEPS;
     /* per receiver and reference point: the openings' edges, and the pairs'
      * cells (three evaluations a node) where both axes are closed */
-    double per = (m[0].n + m[1].n) * (steps + 1.0) + (m[0].n && m[1].n ? 3.0 * pairs * (cs + 1.0) * (cs + 1.0) : 0.0);
+    /* per receiver: the edges for each of up to 4 reference points, the
+     * cells for the one kept */
+    double per = 5.0 * (m[0].n + m[1].n) * (steps + 1.0) + (m[0].n && m[1].n ? 3.0 * pairs * (cs + 1.0) * (cs + 1.0) : 0.0);
     int nzl = d->receivers.hi[2] > d->receivers.lo[2] ? 2 : 1, lat = PB_LAT;
-    if (nzl * lat * lat * 4.0 * per > PB_WORK_MAX) lat = PB_LAT_FEW;
-    if (nzl * lat * lat * 4.0 * per > PB_WORK_MAX) return 0;
+    if (nzl * lat * lat * per > PB_WORK_MAX) lat = PB_LAT_FEW;
+    if (nzl * lat * lat * per > PB_WORK_MAX) return 0;
     p.line = p.open[0] == p.open[1] ? -1 : p.open[0] ? 1 : 0;
     p.lambda = d->lambda, p.k = 2.0 * M_PI / d->lambda;
     p.point = g->ax[0].psrc;
@@ -444,13 +445,17 @@ int alf__paraxial_bound(const alf_gather *g, const alf_gather_desc *d, double *b
                     i = fmin(fmax(i, 0.0), m[k].n - 1.0);
                     cand[k][nc[k]++] = m[k].c0 + i * m[k].s;
                 }
-                double best = INFINITY;
+                /* the reference point by the edges' terms alone, then the
+                 * mixed part for it only: any one point's whole bound is a
+                 * bound, and the mixed part is most of the work */
+                double best = INFINITY, qbest[2] = {cand[0][0], cand[1][0]};
                 for (int a = 0; a < nc[0]; a++)
                     for (int b = 0; b < nc[1]; b++) {
                         double qr[2] = {cand[0][a], cand[1][b]};
-                        best = fmin(best, pb_at(&p, g, m, qr, nu_star, env, pk, steps));
+                        double e = nc[0] * nc[1] > 1 ? pb_at(&p, m, qr, nu_star, env, pk, steps, 0) : 0.0;
+                        if (e < best) best = e, qbest[0] = qr[0], qbest[1] = qr[1];
                     }
-                worst = fmax(worst, best);
+                worst = fmax(worst, pb_at(&p, m, qbest, nu_star, env, pk, steps, 1));
             }
     /* relative to the peak of the exact field, which is at least the
      * paraxial peak less the error: b / (1 - b) (past b = 1 the exact peak
