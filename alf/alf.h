@@ -519,9 +519,10 @@ typedef struct alf_plan {
                                k s^3 |d3r/ds3| / 24 over the occluder's pairs and the receivers, which the
                                model corrects to first order: what it drops is about its square over 2, and
                                O(s^4) terms (0 for the paraxial model, which keeps only quadratic terms) */
-    int exact_beyond;       /* EXACT: exact_bound^2 / 2, what its first-order correction leaves, is over the
-                               model's share of tol (AUTO) or max(tol, 1e-3) (asked by name): the second
-                               order is not there yet (issue 12), so tol is not promised */
+    int exact_beyond;       /* EXACT: exact_bound^2 / 2, a loose bound on what its first-order correction
+                               leaves (measured 25 to 4000 times under it where tests/test_auto compares),
+                               is over the model's share of tol (AUTO) or max(tol, 1e-3) (asked by name):
+                               tol is not promised there; every miss test_auto's wide scan found was flagged */
     int far_field_beyond;   /* a forced far field whose far_field_error > max(tol, 1e-3) (an axis's far
                                is ALF_FAR_FORCED_BEYOND) */
     double bytes;           /* the most the gather holds at once while it is made (more than it keeps:

@@ -162,7 +162,7 @@ void alf__plan_reason(alf_plan *pl)
     if (pl->model == ALF_MODEL_EXACT)
         put(&w, "exact rays: the cubic path term (corrected to first order) <= %.2g rad, max angle %.2f deg%s; ",
             pl->exact_bound, pl->max_angle * 180.0 / M_PI,
-            pl->exact_beyond ? " (BEYOND THE FIRST-ORDER CORRECTION: its square over 2 passes the model's tol)" : "");
+            pl->exact_beyond ? " (past its first-order correction: its square over 2, a loose bound on what that leaves, passes the model's tol)" : "");
     else
         put(&w, "paraxial: max angle %.2f deg, the model's error bound there %s (%s) against %.0e%s; ",
             pl->max_angle * 180.0 / M_PI, alf_bound_text(pl->paraxial_error, bt, sizeof bt),

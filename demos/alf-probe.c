@@ -19,7 +19,7 @@ static void usage(FILE *f)
           "                 --wavelength NM [--source plane [--source-direction POLAR,AZIMUTH]\n"
           "                 | --source point --source-distance MM [--source-offset X,Y]]\n"
           "                 [--method brute|separable|table] [--model auto|paraxial|exact] [--samples auto|N]\n"
-          "                 [--tol T] [--max-memory MB] [--explain]\n"
+          "                 [--tol T] [--max-memory MB] [--explain] [--quiet]\n"
           "\n"
           "Reads lines 'X Y Z' (mm, occluder frame, Z > 0 downstream) on stdin and writes\n"
           "'X Y Z I' per line, I the irradiance relative to the illumination at the occluder\n"
@@ -45,6 +45,8 @@ static void usage(FILE *f)
           "  --samples auto|N       occluder samples per axis: the planner's choice (default) or N\n"
           "  --tol T                planner's target error relative to peak (default 1e-4)\n"
           "  --explain              print the planner's choices on stderr (and the memory it took)\n"
+          "  --quiet                no progress on stderr (planning or evaluating past a second shows it:\n"
+          "                         a bar on a terminal, a line per tenth otherwise)\n"
           "  --max-memory MB        refuse a plan needing more memory, the points and their results\n"
           "                         included (default: half the machine's); exit 2, nothing on stdout\n"
           "Exit status: 0 on success, 2 on bad flags or input (nothing written to stdout).\n",
@@ -58,7 +60,7 @@ typedef struct options {
     double width, height, sep, lambda_nm, zs_mm, tol, max_mb;
     double dir_deg[2], offset_mm[2];
     int has_dir, has_offset;
-    int count, samples, method, model, explain; /* the lengths stay 0 until given: positive() takes none <= 0 */
+    int count, samples, method, model, explain, quiet; /* the lengths stay 0 until given: positive() takes none <= 0 */
 } options;
 
 static int positive(const char *flag, const char *s, double *out)
@@ -117,8 +119,9 @@ static int parse_flag(void *ctx, const char *f, const char *v)
 
 static int toggle(void *ctx, const char *f)
 {
-    if (strcmp(f, "--explain")) return 0;
-    ((options *)ctx)->explain = 1;
+    if (!strcmp(f, "--explain")) ((options *)ctx)->explain = 1;
+    else if (!strcmp(f, "--quiet")) ((options *)ctx)->quiet = 1;
+    else return 0;
     return 1;
 }
 
@@ -206,15 +209,37 @@ static int read_points(double **out, size_t *n_out, const options *o)
  * (held while the gather is) first, and what they leave is the gather's,
  * which its planner checks before it allocates. 0, or the exit status
  * after a message. */
-static int create_gather(const options *o, alf_gather_desc *d, size_t n, alf_gather **g)
+/* Seconds a block of points takes between two checks of the bar and of a
+ * signal: a quarter, so that Ctrl-C stops within a second. */
+#define PROBE_BLOCK_S 0.25
+
+/* Progress: the plan's stages through its hook, then the points'
+ * evaluation, on one bar; a signal stops either (nothing on stdout). */
+static int on_plan(void *user, double fraction, double eta_s, const char *stage)
 {
+    cli_progress *bar = user;
+    bar->what = stage;
+    return cli_progress_update(bar, fraction, eta_s);
+}
+
+static int create_gather(const options *o, alf_gather_desc *d, size_t n, alf_gather **g, cli_progress *bar)
+{
+    alf_progress hook = {on_plan, bar};
+    d->progress = &hook;
     double cap = cli_memory_cap(o->max_mb), mine = (double)n * 4 * sizeof(double);
     if (mine > cap)
         return cli_fail(prog, "%zu points need about %.4g MB, over the memory cap of %.4g MB%s", n, mine / 1048576.0,
                         cap / 1048576.0, cli_memory_why(o->max_mb));
     d->max_bytes = fmax(cap - mine, 1.0); /* 0 would be the default: 1 byte refuses any plan */
     alf_error e;
-    if (alf_gather_create(d, g, &e)) {
+    alf_result r = alf_gather_create(d, g, &e);
+    d->progress = NULL;
+    cli_progress_end(bar);
+    if (r == ALF_ERR_CANCELLED && cli_signal_caught()) {
+        fprintf(stderr, "alf-probe: stopped by signal %d while planning; nothing written\n", cli_signal_status() - 128);
+        return cli_signal_status();
+    }
+    if (r) {
         fprintf(stderr, "alf-probe: %s%s\n", e.msg,
                 e.code != ALF_ERR_ALLOC ? "" : o->max_mb > 0 ? " (the cap: --max-memory less the points)"
                                                              : " (the cap: half this machine's memory less the points; "
@@ -281,7 +306,10 @@ int main(int argc, char **argv)
         }
 
     alf_gather *g;
-    if ((rc = create_gather(&o, &d, n, &g))) {
+    cli_progress bar;
+    cli_signals_catch();
+    cli_progress_begin(&bar, prog, o.quiet);
+    if ((rc = create_gather(&o, &d, n, &g, &bar))) {
         free(pts);
         return rc;
     }
@@ -300,19 +328,38 @@ int main(int argc, char **argv)
                 alf_bound_text(plan->paraxial_error, bt, sizeof bt), held);
     }
 
-    if (plan->exact_beyond)
-        fprintf(stderr, "alf-probe: warning: exact rays' cubic path term reaches %.2g rad; what its first-order "
-                "correction leaves, about %.2g of peak, passes the tolerance\n", plan->exact_bound,
-                0.5 * plan->exact_bound * plan->exact_bound);
-
     double *irr = malloc(sizeof *irr * n);
     if (!irr) {
         fputs("alf-probe: out of memory\n", stderr);
         return 1;
     }
-#pragma omp parallel for schedule(dynamic, 64)
-    for (long i = 0; i < (long)n; i++)
-        irr[i] = alf_gather_irradiance_local(g, pts[3 * i] * 1e-3, pts[3 * i + 1] * 1e-3, pts[3 * i + 2] * 1e-3);
+    /* in blocks of about PROBE_BLOCK_S each (a point costs from ~1 us to
+     * tens of ms: the block follows what the last one took), the bar updated
+     * and a signal checked between them; the values are the same whatever
+     * the blocks or threads */
+    cli_progress_begin(&bar, prog, o.quiet);
+    bar.what = "evaluating";
+    long block = 16;
+    for (long b0 = 0, b1; b0 < (long)n; b0 = b1) {
+        b1 = b0 + block < (long)n ? b0 + block : (long)n;
+        double t0 = cli_progress_elapsed(&bar);
+#pragma omp parallel for schedule(dynamic, 1)
+        for (long i = b0; i < b1; i++)
+            irr[i] = alf_gather_irradiance_local(g, pts[3 * i] * 1e-3, pts[3 * i + 1] * 1e-3, pts[3 * i + 2] * 1e-3);
+        double dt = cli_progress_elapsed(&bar) - t0;
+        long next = dt > 0 ? (long)(block * PROBE_BLOCK_S / dt) : block * 4;
+        block = next < 1 ? 1 : next > 65536 ? 65536 : next;
+        if (cli_progress_update(&bar, (double)b1 / (double)n, -1.0)) {
+            cli_progress_end(&bar);
+            fprintf(stderr, "alf-probe: stopped by signal %d after %ld of %zu points; nothing written\n",
+                    cli_signal_status() - 128, b1, n);
+            alf_gather_destroy(g);
+            free(irr);
+            free(pts);
+            return cli_signal_status();
+        }
+    }
+    cli_progress_end(&bar);
     for (size_t i = 0; i < n; i++)
         printf("%.9g %.9g %.9g %.12g\n", pts[3 * i], pts[3 * i + 1], pts[3 * i + 2], irr[i]);
     alf_gather_destroy(g);

@@ -249,6 +249,70 @@ static void planning_interrupted(void)
     }
 }
 
+/* alf-probe: its points' evaluation past a second shows progress by
+ * tenths (stderr not a terminal), --quiet silences it, and SIGINT during
+ * it exits 130 with nothing on stdout. The case: a 0.8 x 0.3 mm rect 25 mm
+ * before receivers within 3 deg, where the planner takes exact rays (the
+ * paraxial bound 3.3e-3 is over half of tol 1e-4), about 30 ms a point. */
+static void probe_points(const char *path, int n)
+{
+    FILE *f = fopen(path, "w");
+    for (int i = 0; f && i < n; i++) fprintf(f, "%.6f 0.1 25\n", -1.31 + 2.62 * i / (n - 1));
+    if (f) fclose(f);
+}
+
+static void probe_progress(void)
+{
+    char cmd[1024], err[8192];
+    probe_points("build/ti_probe.txt", 160);
+    const char *args = "--aperture rect --width 0.8 --height 0.3 --wavelength 633 < build/ti_probe.txt";
+    snprintf(cmd, sizeof cmd, "%s/alf-probe %s", bin, args);
+    int rc = run(cmd, err, sizeof err), lines = 0, out = 0;
+    for (const char *p = err; (p = strstr(p, "alf-probe: evaluating ")); p++) lines++;
+    FILE *f = fopen("build/test_interrupt.out", "r");
+    for (int c; f && (c = fgetc(f)) != EOF;) out += c == '\n';
+    if (f) fclose(f);
+    char what[160];
+    snprintf(what, sizeof what, "exit %d, %d progress lines (one per tenth, at most 11), %d of 160 points out", rc,
+             lines, out);
+    check_true("alf-probe, a batch past a second: progress by tenths", rc == 0 && lines >= 2 && lines <= 11 &&
+               strstr(err, "100%") && out == 160, what);
+    snprintf(cmd, sizeof cmd, "%s/alf-probe %s --quiet", bin, args);
+    rc = run(cmd, err, sizeof err);
+    check_true("alf-probe --quiet: nothing on stderr", rc == 0 && err[0] == 0, err[0] ? err : "empty");
+    /* SIGINT once the evaluation shows: 1000 points, about 30 s of exact
+     * rays (under the cap of 5e7 evaluations a batch, past which the
+     * planner would keep the paraxial model and end at once) */
+    probe_points("build/ti_probe.txt", 1000);
+    snprintf(cmd, sizeof cmd, "exec %s/alf-probe %s > build/ti_probe.out 2> build/ti_probe.err", bin, args);
+    pid_t pid = fork();
+    if (pid == 0) {
+        execl("/bin/sh", "sh", "-c", cmd, (char *)NULL);
+        _exit(127);
+    }
+    for (int i = 0; i < 6000; i++) {
+        read_file("build/ti_probe.err", err, sizeof err);
+        if (strstr(err, "evaluating")) break;
+        struct timespec ts = {0, 10000000};
+        nanosleep(&ts, NULL);
+    }
+    double t0 = now_s();
+    kill(pid, SIGINT);
+    int st;
+    waitpid(pid, &st, 0);
+    double dt = now_s() - t0;
+    rc = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    read_file("build/ti_probe.err", err, sizeof err);
+    f = fopen("build/ti_probe.out", "r");
+    long bytes = 0;
+    if (f) fseek(f, 0, SEEK_END), bytes = ftell(f), fclose(f);
+    snprintf(what, sizeof what, "exit %d after %.2f s, stdout %ld bytes, %s", rc, dt, bytes,
+             strstr(err, "nothing written") ? "said" : "not said");
+    check_true("alf-probe: SIGINT while evaluating: exit 130 within a second, stdout empty",
+               rc == 130 && bytes == 0 && dt < 1.0 && strstr(err, "nothing written"), what);
+    remove("build/ti_probe.txt"), remove("build/ti_probe.out"), remove("build/ti_probe.err");
+}
+
 int main(int argc, char **argv)
 {
     (void)argc;
@@ -258,5 +322,6 @@ int main(int argc, char **argv)
     progress();
     signals();
     planning_interrupted();
+    probe_progress();
     return check_summary("test_interrupt");
 }
