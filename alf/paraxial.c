@@ -64,8 +64,9 @@
 #define PB_WORK_MAX 1e5
 #define PB_PEAK_PROBES 33
 /* the probes' work, in transformer evaluations an axis, past which they
- * thin out (to 3 a line at the least) */
-#define PB_PEAK_WORK 4e6
+ * thin out (to 3 a line at the least): 2e5 is ~6 ms (at 4e6 they were a
+ * third of fuzz_render_cli's time, 1.2 s a gather under ASan) */
+#define PB_PEAK_WORK 2e5
 /* Newton steps for an open axis's stationary point: quadratic convergence
  * from the paraxial one, whose error is O(angle^3) */
 #define PB_NEWTON 6
