@@ -314,7 +314,8 @@ typedef enum alf_model { ALF_MODEL_PARAXIAL = 0, ALF_MODEL_EXACT, ALF_MODEL_AUTO
  * (as the brute method, whatever desc.method asks) where EXACT applies (no
  * open axis, no pinholes) and its O(M_x M_y) sum over desc.receiver_count
  * receivers stays under ~5e7 sample evaluations (alf_plan.auto_exact_work,
- * ~35 s), and otherwise stays paraxial with the flag set.
+ * ~35 s; receiver_count 0, an unknown count, never takes EXACT), and
+ * otherwise stays paraxial with beyond_paraxial set.
  * alf_plan.model is the model chosen, alf_plan.model_requested AUTO, and
  * the reason says which and why. */
 /* "paraxial", "exact", "auto"; "?" out of range. Thread-safe. */
@@ -509,7 +510,8 @@ typedef struct alf_plan {
                                receivers, /peak: derived from the integrands (paraxial_derived 1: slits,
                                rects and binary gratings, any source), else the angle model's estimate */
     int paraxial_derived;   /* 1: paraxial_error is the derived bound (alf/paraxial.c) */
-    int beyond_paraxial;    /* paraxial_error > max(tol, 1e-3) */
+    int beyond_paraxial;    /* paraxial_error > max(tol, 1e-3); with AUTO also > auto_paraxial_tol where
+                               the paraxial model stayed (exact rays did not apply or passed their cap) */
     alf_model model;        /* the model the gather runs: desc.model, AUTO resolved (never AUTO) */
     alf_model model_requested; /* desc.model as given (may be AUTO) */
     double auto_paraxial_tol; /* AUTO: the share of tol the paraxial bound had to meet (0 otherwise) */

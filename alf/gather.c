@@ -591,13 +591,16 @@ static void choose_model(alf_gather *g, const alf_gather_desc *d, double tol)
     pl->auto_paraxial_tol = (1.0 - AUTO_SAMPLE_SHARE) * tol;
     pl->auto_exact_work = (double)g->ax[0].n * g->ax[1].n * (d->receiver_count > 0 ? (double)d->receiver_count : 1.0);
     if (pl->paraxial_error <= pl->auto_paraxial_tol) return;
+    /* past its share the paraxial model stays only flagged */
+    pl->beyond_paraxial = 1;
     for (int k = 0; k < 2; k++) {
         const axis *a = &g->ax[k];
         if (a->open || a->npt > 0 || a->n == 0) return;
     }
-    /* the brute exact sum, M_x M_y a receiver, within its cap, or the
-     * paraxial model stays (flagged, and the reason says why) */
-    if (pl->auto_exact_work > AUTO_EXACT_WORK) return;
+    /* the brute exact sum, M_x M_y a receiver, within its cap over a known
+     * number of receivers (with none told, a caller may evaluate a whole
+     * frame: no cap could hold), or the paraxial model stays */
+    if (d->receiver_count <= 0 || pl->auto_exact_work > AUTO_EXACT_WORK) return;
     g->model = ALF_MODEL_EXACT;
     g->method = ALF_METHOD_BRUTE;
 }

@@ -456,7 +456,8 @@ int alf__paraxial_bound(const alf_gather *g, const alf_gather_desc *d, double *b
                         double e = nc[0] * nc[1] > 1 ? pb_at(&p, m, qr, nu_star, env, pk, steps, 0) : 0.0;
                         if (e < best) best = e, qbest[0] = qr[0], qbest[1] = qr[1];
                     }
-                worst = fmax(worst, pb_at(&p, m, qbest, nu_star, env, pk, steps, 1));
+                double e = pb_at(&p, m, qbest, nu_star, env, pk, steps, 1);
+                worst = isfinite(e) ? fmax(worst, e) : INFINITY; /* fmax would drop a NaN: no bound */
             }
     /* relative to the peak of the exact field, which is at least the
      * paraxial peak less the error: b / (1 - b) (past b = 1 the exact peak

@@ -157,6 +157,7 @@ void alf__plan_reason(alf_plan *pl)
             pl->model == ALF_MODEL_PARAXIAL && pl->paraxial_error > pl->auto_paraxial_tol
                 ? (pl->x.points || pl->y.points || !pl->x.samples || !pl->y.samples
                        ? " (exact rays need every axis closed and no pinholes: paraxial kept)"
+                       : pl->receiver_count <= 0 ? " (no receiver count told, so exact rays' cost is unknown: paraxial kept)"
                        : " (exact rays' brute sum would pass its cap of evaluations: paraxial kept)")
                 : "", pl->auto_exact_work);
     if (pl->model == ALF_MODEL_EXACT)

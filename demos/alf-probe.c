@@ -321,7 +321,8 @@ int main(int argc, char **argv)
     if (plan->beyond_paraxial && plan->model == ALF_MODEL_PARAXIAL) {
         /* the flag's own numbers: the model's bound at these receivers against
          * the tolerance it is held to (the planner's, at least 1e-3) */
-        double held = o.tol > 1e-3 ? o.tol : 1e-3;
+        double held = plan->model_requested == ALF_MODEL_AUTO && plan->paraxial_error <= 1e-3 ? plan->auto_paraxial_tol
+                      : o.tol > 1e-3 ? o.tol : 1e-3;
         char bt[64];
         fprintf(stderr, "alf-probe: warning: receivers reach %.2f deg; the paraxial model's error bound there is %s, "
                 "over the tolerance %.2g\n", plan->max_angle * 180 / 3.14159265358979,
@@ -331,6 +332,8 @@ int main(int argc, char **argv)
     double *irr = malloc(sizeof *irr * n);
     if (!irr) {
         fputs("alf-probe: out of memory\n", stderr);
+        alf_gather_destroy(g);
+        free(pts);
         return 1;
     }
     /* in blocks of about PROBE_BLOCK_S each (a point costs from ~1 us to
@@ -365,5 +368,12 @@ int main(int argc, char **argv)
     alf_gather_destroy(g);
     free(irr);
     free(pts);
+    /* a signal while the points were being written: the output is whole
+     * only if it came after the last line, so say it and exit as stopped */
+    if (cli_signal_caught()) {
+        fprintf(stderr, "alf-probe: stopped by signal %d while writing; the output may be cut\n",
+                cli_signal_status() - 128);
+        return cli_signal_status();
+    }
     return 0;
 }

@@ -194,6 +194,31 @@ int main(void)
                      p ? p->beyond_paraxial : -1);
         if (!rc) alf_gather_destroy(g);
     }
+    /* no receiver count told: the brute sum's cost is unknown (a caller may
+     * evaluate a frame), so paraxial stays, flagged; told 31, the same
+     * set-up takes exact rays (Young's screen, +-100 mm at 1 m) */
+    {
+        rs_setup c = {.nslit = 2, .w = 0.035 * MM, .sep = 0.2 * MM, .h = 0.035 * MM, .lambda = 550 * NM, .Z = 1.0,
+                      .tol = 1e-4, .x0 = -100 * MM, .x1 = 100 * MM};
+        const char *model[2];
+        int flag[2], said = 0;
+        for (int k = 0; k < 2; k++) {
+            alf_gather_desc d = rs_desc(&c, ALF_MODEL_AUTO, ALF_METHOD_SEPARABLE, k ? NPTS : 0);
+            alf_gather *g;
+            alf_error e;
+            if (alf_gather_create(&d, &g, &e)) {
+                printf("gather: %s\n", e.msg);
+                return 1;
+            }
+            const alf_plan *p = alf_gather_get_plan(g);
+            model[k] = alf_model_name(p->model), flag[k] = p->beyond_paraxial;
+            if (!k) said = strstr(p->reason, "no receiver count") != NULL;
+            alf_gather_destroy(g);
+        }
+        check_report(!strcmp(model[0], "paraxial") && flag[0] && said && !strcmp(model[1], "exact"),
+                     "AUTO without a receiver count: paraxial kept, flagged, said", "%s (flag %d), told 31: %s",
+                     model[0], flag[0], model[1]);
+    }
     printf("-- test_auto: %d ok, %d failed\n", check_ok_count, check_fail_count);
     return check_fail_count != 0;
 }
