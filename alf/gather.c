@@ -576,8 +576,10 @@ static void paraxial_range(alf_gather *g, const alf_gather_desc *d, double tol)
     double in_beam = sqrt(beam[0] * beam[0] + beam[1] * beam[1]);
     g->plan.paraxial_error = fmax(alf_paraxial_error_model(span, feat, d->lambda, fmin(in_beam, ang), 0.0),
                                   alf_paraxial_error_model(span, feat, d->lambda, ang, outside));
+    /* the derived bound where a choice or a warning reads it: not for exact
+     * rays asked by name */
     double b;
-    g->plan.paraxial_derived = alf__paraxial_bound(g, d, &b);
+    g->plan.paraxial_derived = d->model != ALF_MODEL_EXACT && alf__paraxial_bound(g, d, &b);
     if (g->plan.paraxial_derived) g->plan.paraxial_error = b;
     g->plan.beyond_paraxial = g->plan.paraxial_error > ptol;
 }
@@ -686,7 +688,7 @@ alf_result alf__gather_create(const alf_gather_desc *d, double outside, const ch
      * a model asked by name is held to */
     pl->exact_beyond = g->model == ALF_MODEL_EXACT &&
                        0.5 * pl->exact_bound * pl->exact_bound >
-                           (d->model == ALF_MODEL_AUTO ? (1.0 - AUTO_SAMPLE_SHARE) * tol : fmax(tol, MODEL_TOL_FLOOR));
+                           (d->model == ALF_MODEL_AUTO ? pl->auto_paraxial_tol : fmax(tol, MODEL_TOL_FLOOR));
     double span = fmax(alf_transformer_span(g->ax[0].t), alf_transformer_span(g->ax[1].t));
     g->dth = d->lambda / (32.0 * (span > 0.0 ? span : d->lambda));
     if ((r = make_tables(g, d, stol, &run, err))) goto fail;

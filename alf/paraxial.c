@@ -83,6 +83,7 @@ typedef struct pb {
     int line;               /* pb_h's mode: -1 both axes closed, else the closed axis */
     double complex base;    /* 1 + h at the reference point, relative to q* */
     double complex ibase;   /* 1 / base */
+    double g0;              /* line mode: Phi'' along the open axis at q* */
 } pb;
 
 /* |z| without hypot's care for overflow (the values here are O(1)) */
@@ -150,12 +151,11 @@ static double complex pb_hstar(const pb *p, double ux, double uy, int line)
     pb_eval(p, x, y, &phi, &psi, &amp);
     if (line < 0) return amp * cexp(I * (phi - psi)) - 1.0;
     int j = 1 - line;
-    double g1, g0, g2, q[2] = {x, y};
-    pb_grad(p, p->q0[0], p->q0[1], j, &g1, &g0);
+    double g2, q[2] = {x, y};
     q[j] = pb_open_point(p, x, y, j, &g2);
     double psi_line = psi;
     pb_eval(p, q[0], q[1], &phi, &psi, &amp);
-    return amp * sqrt(g0 / g2) * cexp(I * (phi - psi_line)) - 1.0;
+    return amp * sqrt(p->g0 / g2) * cexp(I * (phi - psi_line)) - 1.0;
 }
 
 /* h relative to the reference point (p->base): the integrand's ratio
@@ -282,6 +282,10 @@ static void pb_place(pb *p, const alf_gather *g, double X, double Y, double Z)
         double sx = p->q0[0] - p->xs, sy = p->q0[1] - p->ys;
         p->s20 = sx * sx + sy * sy;
         p->rs0 = sqrt(p->s20 + p->zs * p->zs);
+    }
+    if (p->line >= 0) {
+        double g1;
+        pb_grad(p, p->q0[0], p->q0[1], 1 - p->line, &g1, &p->g0);
     }
 }
 
